@@ -1,0 +1,74 @@
+"""Atomic file output and run metadata.
+
+Every result file is written to a temporary name in the destination folder
+and renamed into place, so a reader never sees a half-written file.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from ngf import __version__
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix=None):
+    """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
+
+    On any exception the temporary file is removed and ``path`` is untouched.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    folder.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=suffix or ".part", dir=folder)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_dataset(ds, path):
+    """Write an xarray Dataset to NetCDF (h5netcdf engine) atomically."""
+    with atomic_path(path, suffix=".nc.part") as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+    return Path(path)
+
+
+def write_text(path, text):
+    """Write text atomically."""
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(text)
+    return Path(path)
+
+
+def write_json(path, obj):
+    return write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+
+
+def check_writable(path, name="out"):
+    """Raise ParameterError early if ``path`` cannot be written (before any work)."""
+    from ngf.errors import ParameterError
+
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise ParameterError(f"{name} = {str(path)!r}: is a directory, expected a file path")
+    if folder.exists() and not folder.is_dir():
+        raise ParameterError(f"{name} = {str(path)!r}: parent is not a directory")
+    probe = folder
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK):
+        raise ParameterError(f"{name} = {str(path)!r}: folder is not writable")
+    return path
+
+
+def version_attrs():
+    return {"ngf_version": __version__}
