@@ -1,0 +1,6 @@
+"""The discrete-element engine for 2D frictional disks.
+
+Public names: :class:`PlanarCell`, :func:`run`, :class:`Simulation`.
+"""
+from ngf.dem.cells.planar import PlanarCell  # noqa: F401
+from ngf.dem.run import Simulation, run, schedule  # noqa: F401

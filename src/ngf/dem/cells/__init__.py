@@ -1,0 +1,1 @@
+"""Shear cells: geometry, walls, initial state, measurement set-up."""

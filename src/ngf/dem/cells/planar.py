@@ -1,0 +1,176 @@
+"""The planar shear cell (SPEC §4, paper Fig. 1).
+
+Two rough walls — rows of touching glued grains of diameter 2d — bound a gap
+periodic along x (the flow direction).  Wall 1 (bottom, centres on y = 0) is
+fixed; wall 2 (top) moves at V_w along x and along y at
+``(P_meas − P_w) d / g_p`` with ``P_meas`` the normal load on it per length.
+
+The *gap* is the distance between the two rows' inner tangent lines,
+``y_top − 2 r_wall`` (wall grains of radius r_wall = d).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ngf.dem.contact import GEOM_PLANAR
+from ngf.dem.state import State, grain_diameters, place_without_overlap
+from ngf.dem.walls import N_W, N_WP, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_VW
+from ngf.errors import ParameterError, check_number
+
+WALL_RADIUS = 1.0
+
+
+@dataclass(frozen=True)
+class PlanarCell:
+    """Planar shear cell and its protocol.  Defaults are the paper's.
+
+    Parameters
+    ----------
+    V : float
+        Dimensionless wall velocity V = (V_w/d) sqrt(m/P_w), in (0, 100].
+    gap, width : float
+        Gap between the walls' tangent lines and cell length along x [d].
+    travel_steady : float
+        Wall travel [d] before measuring (steady state), ≥ 0.
+    travel_average : float
+        Wall travel [d] over which snapshots are taken, > 0.
+    n_snapshots, n_blocks : int
+        Snapshots evenly spread over ``travel_average``, grouped in blocks for errors.
+    exclude : float
+        Distance [d] next to each wall surface left out of the bulk averages.
+    gp : float
+        Pressure-control damping g_p / sqrt(m k_n).
+    packing : float
+        Packing fraction of the flowing grains at the initial gap.
+    grow_fraction : float
+        Initial grain radii are this fraction of their final size (loose random
+        start); radii grow to full size over ``grow_time``.
+    grow_time : float
+        Duration of the growth [sqrt(m/P_w)], capped at a quarter of the transient.
+    dy : float
+        Grid spacing of the profiles across the gap [d].
+    """
+
+    V: float = 0.5
+    gap: float = 50.0
+    width: float = 50.0
+    travel_steady: float = 100.0
+    travel_average: float = 200.0
+    n_snapshots: int = 400
+    n_blocks: int = 8
+    exclude: float = 5.0
+    gp: float = 0.1
+    P_w: float = 1.0
+    packing: float = 0.8
+    grow_fraction: float = 0.75
+    grow_time: float = 5.0
+    dy: float = 0.1
+
+    kind = "planar"
+    geom = GEOM_PLANAR
+
+    def __post_init__(self):
+        c = lambda name, *a, **k: object.__setattr__(self, name, check_number(name, getattr(self, name), *a, **k))  # noqa: E731
+        c("V", 0.0, 100.0, lo_open=True)
+        c("gap", 4.0, 10000.0)
+        c("width", 8.0, 100000.0)
+        c("travel_steady", 0.0, 1e7)
+        c("travel_average", 0.0, 1e7, lo_open=True)
+        c("n_snapshots", 2, 10**6, integer=True)
+        c("n_blocks", 2, 1000, integer=True)
+        c("exclude", 0.0, 1e4)
+        c("gp", 0.0, 1e3, lo_open=True)
+        c("P_w", 0.0, 1e6, lo_open=True)
+        c("packing", 0.1, 0.85)
+        c("grow_fraction", 0.3, 1.0)
+        c("grow_time", 0.0, 1e6)
+        c("dy", 0.001, 1.0)
+        if self.n_snapshots < self.n_blocks:
+            raise ParameterError(f"n_snapshots = {self.n_snapshots}: must be at least n_blocks = {self.n_blocks}")
+        if 2 * self.exclude + 3 * self.dy >= self.gap:
+            raise ParameterError(f"exclude = {self.exclude!r}: leaves no bulk in a gap of {self.gap!r} "
+                                 f"(allowed range [0, {self.gap / 2 - 2 * self.dy:.3g}))")
+
+    def as_attrs(self, prefix="cell_"):
+        a = {prefix + k: v for k, v in asdict(self).items()}
+        a[prefix + "kind"] = self.kind
+        a[prefix + "wall_radius"] = WALL_RADIUS
+        return a
+
+    # ---- geometry -----------------------------------------------------------------
+    @property
+    def n_wall(self):
+        return max(4, int(round(self.width / (2 * WALL_RADIUS))))
+
+    def n_grains(self, material):
+        mean_area = math.pi / 4 * (1 + material.polydispersity ** 2 / 3)
+        return int(round(self.packing * self.gap * self.width / mean_area))
+
+    def check_engine(self, material, skin):
+        rmax = 0.5 * (1 + material.polydispersity)
+        cut = max(2 * rmax, rmax + WALL_RADIUS) + skin
+        if self.width <= 2 * cut:
+            raise ParameterError(f"width = {self.width!r}: must exceed twice the neighbour cut-off ({2 * cut:.3g})")
+
+    def period(self):
+        return self.width, 0.0
+
+    def initial_state(self, material, rng, p):
+        """Walls, and flowing grains at random without overlap (radii × grow_fraction)."""
+        L = self.width
+        nw = self.n_wall
+        xs = (np.arange(nw) + 0.5) * (L / nw)
+        y_top = self.gap + 2 * WALL_RADIUS
+        wx = np.concatenate([xs, xs])
+        wy = np.concatenate([np.zeros(nw), np.full(nw, y_top)])
+        wr = np.full(2 * nw, WALL_RADIUS)
+        n = self.n_grains(material)
+        d, mass = grain_diameters(rng, n, material.polydispersity)
+        r_final = 0.5 * d
+        r0 = r_final * self.grow_fraction
+        order = np.argsort(-r0)          # large first: random addition packs better
+        inv = np.empty(n, np.int64)
+        inv[order] = np.arange(n)
+        u = rng.random((200 * n + 1000, 2))
+        dom = np.array([L, WALL_RADIUS, y_top - WALL_RADIUS])
+        box = np.array([0.0, L, 0.0, y_top])
+        px, py, placed = place_without_overlap(r0[order], u, self.geom, dom, box, wx, wy, wr, p)
+        if placed < n:
+            raise ParameterError(f"packing = {self.packing!r}: could place only {placed} of {n} grains "
+                                 f"at grow_fraction = {self.grow_fraction!r}; lower one of them")
+        fx, fy = px[inv], py[inv]
+        x = np.concatenate([fx, wx])
+        y = np.concatenate([fy, wy])
+        z = np.zeros(n + 2 * nw)
+        rad_final = np.concatenate([r_final, wr])
+        rad = np.concatenate([r0, wr])
+        mass_all = np.concatenate([mass, np.full(2 * nw, np.inf)])
+        body = np.concatenate([np.zeros(n, np.int64), np.ones(nw, np.int64), np.full(nw, 2, np.int64)])
+        ranges = np.array([n, n + nw, n + 2 * nw], np.int64)
+        st = State(x=x, y=y, vx=z.copy(), vy=z.copy(), w=z.copy(), rad=rad, rad_final=rad_final,
+                   mass=mass_all, body=body, ranges=ranges)
+        # a linear velocity profile from the start speeds up the transient
+        st.vx[:n] = self.V * np.clip((fy - WALL_RADIUS) / self.gap, 0, 1)
+        W = np.zeros(N_W)
+        W[W_Y] = y_top
+        wp = np.zeros(N_WP)
+        wp[WP_VW] = self.V               # V_w = V d sqrt(P_w/m), d = m = P_w = 1
+        wp[WP_GP] = self.gp * math.sqrt(material.kn)
+        wp[WP_PW] = self.P_w
+        wp[WP_L] = L
+        wp[WP_D] = 1.0
+        return st, W, wp
+
+    def wrap(self, st, W):
+        """Map positions into [0, L); re-place top-wall grains from the wall's travel."""
+        L = self.width
+        np.mod(st.x, L, out=st.x)
+        a, b = st.ranges[1], st.ranges[2]
+        x0 = (np.arange(b - a) + 0.5) * (L / (b - a))
+        st.x[a:b] = np.mod(x0 + W[W_X], L)
+
+    def wall_position(self, W):
+        return W[W_Y]

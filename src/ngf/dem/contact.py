@@ -1,0 +1,222 @@
+"""The contact law of SPEC §2 as numba kernels.
+
+Three layers, as in jax-md: the pointwise law :func:`contact_law` for one pair,
+the neighbour-list loop :func:`pair_forces` used by the time loop, and the
+O(N²) all-pairs loop :func:`all_pairs_forces` kept as the test oracle.
+
+Conventions (2D).  For a pair (a, b) the unit normal ``n`` points from b to a,
+the tangent is ``t = (-n_y, n_x)``, the overlap is ``δ = r_a + r_b - |x_a - x_b|``.
+The contact point sits at distance ``l_a = r_a - δ/2`` from the centre of a and
+``l_b = r_b - δ/2`` from b, so ``l_a + l_b = |x_a - x_b|``: equal and opposite
+forces through it conserve angular momentum exactly.
+
+* Normal: ``F_n = k_n δ + g_n δ̇`` with ``δ̇ = -(v_a - v_b)·n``, applied while
+  δ ≥ 0 and (by default) clamped at ``F_n ≥ 0``.  ``g_n = g0 + g1 sqrt(m_eff)``
+  (see :meth:`ngf.material.Material.damping_law`).
+* Tangential: ``ξ += v_t Δt`` with ``v_t`` the relative tangential velocity of
+  the contact points (rotation included), ``F_t = -k_t ξ``, capped by Coulomb
+  on the *elastic* normal part, ``|k_t ξ| ≤ μ k_n δ``; at the cap ξ is truncated
+  to it (slip).  ξ is kept per contact and dropped when the contact opens.
+* Force on a: ``F_n n + F_t t``, torque on a: ``-l_a F_t``; on b: the opposite
+  force and torque ``-l_b F_t``.
+
+Parameters are packed in a float64 array indexed by the ``P_*`` constants.
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+# indices into the parameter array
+P_KN = 0      # normal stiffness
+P_KT = 1      # tangential stiffness
+P_MU = 2      # Coulomb coefficient
+P_G0 = 3      # damping: constant part
+P_G1 = 4      # damping: coefficient of sqrt(m_eff)
+P_CLAMP = 5   # 1.0: clamp F_n >= 0
+P_DT = 6      # time step
+P_L = 7       # planar: period along x
+P_COS = 8     # annular: cos Θ (image rotation)
+P_SIN = 9     # annular: sin Θ
+P_SKIN = 10   # Verlet skin
+P_GEOM = 11   # geometry code (GEOM_*)
+N_PARAMS = 12
+
+GEOM_PLANAR = 0
+GEOM_ANNULAR = 1
+
+
+def pack_params(material, dt, skin, geom, L=0.0, theta=0.0):
+    """Build the kernel parameter array from a Material and run settings."""
+    p = np.zeros(N_PARAMS)
+    g0, g1 = material.damping_law()
+    p[P_KN] = material.kn
+    p[P_KT] = material.kt
+    p[P_MU] = material.mu_surf
+    p[P_G0] = g0
+    p[P_G1] = g1
+    p[P_CLAMP] = 1.0 if material.clamp else 0.0
+    p[P_DT] = dt
+    p[P_L] = L
+    p[P_COS] = math.cos(theta)
+    p[P_SIN] = math.sin(theta)
+    p[P_SKIN] = skin
+    p[P_GEOM] = geom
+    return p
+
+
+@nb.njit(cache=True, inline="always")
+def contact_law(dx, dy, dvx, dvy, wa, wb, ra, rb, inv_ma, inv_mb, xi, p):
+    """One pair.  Returns (overlapping, F_n, F_t, ξ_new, n_x, n_y, l_a, l_b).
+
+    ``dx, dy`` = x_a - x_b; ``dvx, dvy`` = v_a - v_b; ``wa, wb`` spins;
+    ``xi`` the stored tangential displacement.  ``inv_m`` = 0 for wall grains.
+    """
+    r2 = dx * dx + dy * dy
+    rs = ra + rb
+    if r2 >= rs * rs:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    dist = math.sqrt(r2)
+    inv = 1.0 / dist
+    nx = dx * inv
+    ny = dy * inv
+    delta = rs - dist
+    la = ra - 0.5 * delta
+    lb = rb - 0.5 * delta
+    vn = dvx * nx + dvy * ny                     # > 0 separating
+    vt = -dvx * ny + dvy * nx - (wa * la + wb * lb)
+    m_eff = 1.0 / (inv_ma + inv_mb)
+    gn = p[P_G0] + p[P_G1] * math.sqrt(m_eff)
+    fel = p[P_KN] * delta
+    fn = fel - gn * vn
+    if p[P_CLAMP] != 0.0 and fn < 0.0:
+        fn = 0.0
+    kt = p[P_KT]
+    xi_new = xi + vt * p[P_DT]
+    ft = -kt * xi_new
+    ftmax = p[P_MU] * fel
+    if abs(ft) > ftmax:
+        ft = ftmax if ft > 0.0 else -ftmax
+        xi_new = -ft / kt if kt > 0.0 else 0.0
+    return True, fn, ft, xi_new, nx, ny, la, lb
+
+
+@nb.njit(cache=True, inline="always")
+def image_of(geom, s, xb, yb, vxb, vyb, p):
+    """Position and velocity of the periodic image ``s`` of grain b."""
+    if s == 0:
+        return xb, yb, vxb, vyb
+    if geom == GEOM_PLANAR:
+        return xb + s * p[P_L], yb, vxb, vyb
+    c = p[P_COS]
+    sn = p[P_SIN] if s > 0 else -p[P_SIN]
+    return (c * xb - sn * yb, sn * xb + c * yb, c * vxb - sn * vyb, sn * vxb + c * vyb)
+
+
+@nb.njit(cache=True, inline="always")
+def force_back(geom, s, fx, fy, p):
+    """Rotate a force computed in the image frame of b back to b's frame."""
+    if s == 0 or geom == GEOM_PLANAR:
+        return fx, fy
+    c = p[P_COS]
+    sn = -p[P_SIN] if s > 0 else p[P_SIN]
+    return c * fx - sn * fy, sn * fx + c * fy
+
+
+@nb.njit(cache=True)
+def pair_forces(x, y, vx, vy, w, rad, inv_m, start, nbr, img, hist, fn_out, ft_out,
+                fx, fy, tq, p):
+    """Forces and torques from the neighbour list (CSR half list).
+
+    Pair k of row a is (a, nbr[k]) with image code img[k] applied to nbr[k].
+    Updates ``hist`` (tangential displacement), stores F_n, F_t per pair in
+    ``fn_out``/``ft_out``, and overwrites ``fx, fy, tq`` for every grain.
+    Returns the number of touching pairs.
+    """
+    n = x.shape[0]
+    geom = int(p[P_GEOM])
+    for i in range(n):
+        fx[i] = 0.0
+        fy[i] = 0.0
+        tq[i] = 0.0
+    ncontact = 0
+    for a in range(n):
+        xa = x[a]
+        ya = y[a]
+        vxa = vx[a]
+        vya = vy[a]
+        wa = w[a]
+        ra = rad[a]
+        ima = inv_m[a]
+        fxa = 0.0
+        fya = 0.0
+        tqa = 0.0
+        for k in range(start[a], start[a + 1]):
+            b = nbr[k]
+            s = img[k]
+            xb, yb, vxb, vyb = image_of(geom, s, x[b], y[b], vx[b], vy[b], p)
+            ok, fn, ft, xi, nx, ny, la, lb = contact_law(
+                xa - xb, ya - yb, vxa - vxb, vya - vyb, wa, w[b], ra, rad[b], ima, inv_m[b],
+                hist[k], p)
+            if not ok:
+                hist[k] = 0.0
+                fn_out[k] = 0.0
+                ft_out[k] = 0.0
+                continue
+            ncontact += 1
+            hist[k] = xi
+            fn_out[k] = fn
+            ft_out[k] = ft
+            gx = fn * nx - ft * ny
+            gy = fn * ny + ft * nx
+            fxa += gx
+            fya += gy
+            tqa -= la * ft
+            gbx, gby = force_back(geom, s, gx, gy, p)
+            fx[b] -= gbx
+            fy[b] -= gby
+            tq[b] -= lb * ft
+        fx[a] += fxa
+        fy[a] += fya
+        tq[a] += tqa
+    return ncontact
+
+
+@nb.njit(cache=True)
+def all_pairs_forces(x, y, vx, vy, w, rad, inv_m, body, hist, fx, fy, tq, p):
+    """O(N²) oracle: every pair (a < b), every image s ∈ {-1, 0, 1}.
+
+    ``hist`` is a dense (n, n, 3) array of tangential displacements indexed by
+    (a, b, s+1).  Pairs of two wall grains (body > 0 for both) are skipped, as in
+    the neighbour list.
+    """
+    n = x.shape[0]
+    geom = int(p[P_GEOM])
+    for i in range(n):
+        fx[i] = 0.0
+        fy[i] = 0.0
+        tq[i] = 0.0
+    for a in range(n):
+        for b in range(a + 1, n):
+            if body[a] > 0 and body[b] > 0:
+                continue
+            for s in (-1, 0, 1):
+                xb, yb, vxb, vyb = image_of(geom, s, x[b], y[b], vx[b], vy[b], p)
+                ok, fn, ft, xi, nx, ny, la, lb = contact_law(
+                    x[a] - xb, y[a] - yb, vx[a] - vxb, vy[a] - vyb, w[a], w[b], rad[a],
+                    rad[b], inv_m[a], inv_m[b], hist[a, b, s + 1], p)
+                if not ok:
+                    hist[a, b, s + 1] = 0.0
+                    continue
+                hist[a, b, s + 1] = xi
+                gx = fn * nx - ft * ny
+                gy = fn * ny + ft * nx
+                fx[a] += gx
+                fy[a] += gy
+                tq[a] -= la * ft
+                gbx, gby = force_back(geom, s, gx, gy, p)
+                fx[b] -= gbx
+                fy[b] -= gby
+                tq[b] -= lb * ft

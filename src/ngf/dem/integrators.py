@@ -1,0 +1,132 @@
+"""The time-stepping kernels: velocity Verlet and Gear's 3rd-order predictor–corrector.
+
+:func:`advance` runs up to ``nsteps`` whole steps inside one compiled call.
+Order of work in one step:
+
+``verlet``  1. v += a Δt/2, ω += α Δt/2 (flowing grains)   2. x += v Δt
+            3. walls move (their velocity from the last wall loads)
+            4. Verlet-list check → return REBUILD if some grain moved > skin/2
+            5. forces (neighbour list, history update)      6. wall loads
+            7. v += a Δt/2, ω += α Δt/2                      8. accumulate wall loads
+
+``gear3``   1. predict x, v, a, b (b = da/dt) and ω, α, β
+            2.–4. as above                                  5.–6. forces at the prediction
+            7. correct with Δa = a(x_p, v_p) − a_p and the Gear coefficients for a
+               second-order equation with four values (1/6, 5/6, 1, 1/3; Allen & Tildesley)
+            8. accumulate.
+
+When a call returns ``REBUILD`` it has stopped after step 4 of a step; the caller
+rebuilds the list and calls again with ``start_at_forces=True``, which resumes
+that step at 5.  The result is the same as if the list had been rebuilt inside
+the step.  Counts returned are whole steps completed.
+
+Accumulator array ``acc``: acc[0] += 1 per step, acc[1 + k] += W[W_F1X + k]
+(wall loads), acc[ACC_NC] += number of touching pairs.
+"""
+from __future__ import annotations
+
+import numba as nb
+
+from ngf.dem.contact import P_DT, P_GEOM, P_SKIN, pair_forces
+from ngf.dem.walls import W_F1X, move_walls, wall_loads
+
+VERLET = 0
+GEAR3 = 1
+INTEGRATORS = {"verlet": VERLET, "gear3": GEAR3}
+
+DONE = 0
+REBUILD = 1
+
+N_ACC_LOADS = 7            # W_F1X .. W_P2
+ACC_NC = 1 + N_ACC_LOADS
+N_ACC = ACC_NC + 1
+
+G0 = 1.0 / 6.0
+G1 = 5.0 / 6.0
+G2 = 1.0
+G3 = 1.0 / 3.0
+
+
+@nb.njit(cache=True)
+def _over_skin(x, y, xref, yref, lim2):
+    for i in range(x.shape[0]):
+        dx = x[i] - xref[i]
+        dy = y[i] - yref[i]
+        if dx * dx + dy * dy > lim2:
+            return True
+    return False
+
+
+@nb.njit(cache=True)
+def advance(integ, nsteps, start_at_forces,
+            x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
+            rad, inv_m, inv_i, ranges,
+            start, nbr, img, hist, fn, ft, xref, yref,
+            p, W, wp, acc):
+    """Advance the state by up to ``nsteps`` steps. Returns (steps_done, status)."""
+    dt = p[P_DT]
+    geom = int(p[P_GEOM])
+    nf = ranges[0]
+    lim2 = (0.5 * p[P_SKIN]) ** 2
+    hdt = 0.5 * dt
+    dt2 = 0.5 * dt * dt
+    dt3 = dt * dt * dt / 6.0
+    done = 0
+    resume = start_at_forces
+    for _ in range(nsteps):
+        if not resume:
+            if integ == VERLET:
+                for i in range(nf):
+                    vx[i] += hdt * ax[i]
+                    vy[i] += hdt * ay[i]
+                    w[i] += hdt * aw[i]
+                    x[i] += dt * vx[i]
+                    y[i] += dt * vy[i]
+            else:
+                for i in range(nf):
+                    x[i] += dt * vx[i] + dt2 * ax[i] + dt3 * bx[i]
+                    y[i] += dt * vy[i] + dt2 * ay[i] + dt3 * by[i]
+                    vx[i] += dt * ax[i] + dt2 * bx[i]
+                    vy[i] += dt * ay[i] + dt2 * by[i]
+                    w[i] += dt * aw[i] + dt2 * bw[i]
+                    ax[i] += dt * bx[i]
+                    ay[i] += dt * by[i]
+                    aw[i] += dt * bw[i]
+            move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt)
+            if _over_skin(x, y, xref, yref, lim2):
+                return done, REBUILD
+        resume = False
+        nc = pair_forces(x, y, vx, vy, w, rad, inv_m, start, nbr, img, hist, fn, ft,
+                         fx, fy, tq, p)
+        wall_loads(geom, x, y, fx, fy, ranges, W)
+        if integ == VERLET:
+            for i in range(nf):
+                ax[i] = fx[i] * inv_m[i]
+                ay[i] = fy[i] * inv_m[i]
+                aw[i] = tq[i] * inv_i[i]
+                vx[i] += hdt * ax[i]
+                vy[i] += hdt * ay[i]
+                w[i] += hdt * aw[i]
+        else:
+            for i in range(nf):
+                # Δ in units of a: x += G0 Δa dt²/2, v += G1 Δa dt/2, a += G2 Δa, b += G3 Δa 3/dt
+                dax = fx[i] * inv_m[i] - ax[i]
+                day = fy[i] * inv_m[i] - ay[i]
+                daw = tq[i] * inv_i[i] - aw[i]
+                x[i] += G0 * dax * dt2
+                y[i] += G0 * day * dt2
+                vx[i] += G1 * dax * hdt
+                vy[i] += G1 * day * hdt
+                w[i] += G1 * daw * hdt
+                ax[i] += G2 * dax
+                ay[i] += G2 * day
+                aw[i] += G2 * daw
+                bx[i] += G3 * dax * 3.0 / dt
+                by[i] += G3 * day * 3.0 / dt
+                bw[i] += G3 * daw * 3.0 / dt
+        acc[0] += 1.0
+        for k in range(N_ACC_LOADS):
+            acc[1 + k] += W[W_F1X + k]
+        acc[ACC_NC] += nc
+        done += 1
+    return done, DONE

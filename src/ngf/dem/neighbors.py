@@ -1,0 +1,271 @@
+"""Cell lists, Verlet lists with a skin, and carry-over of contact history.
+
+The Verlet list is a CSR *half* list: row ``a`` holds the grains ``b > a``
+within ``r_a + r_b + skin`` of a, each with an image code ``s`` (the periodic
+image of b that is close to a: a shift by ``s L`` along x in the planar cell, a
+rotation by ``s Θ`` in the annular sector).  Pairs of two wall grains are never
+listed.  Periodic images are found through ghost copies of the grains near the
+seam at 0 (shifted or rotated by +1 period), so every pair is found once.
+
+Buffers have a fixed capacity; :func:`build_verlet_list` reports the number of
+pairs it needed, and :class:`NeighborList` grows the buffers and rebuilds when
+it overflowed, never truncating.  The list is rebuilt when some grain has moved
+more than skin/2 since the last build (checked every step by the time loop).
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ngf.dem.contact import GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN
+
+
+@nb.njit(cache=True)
+def _ghosts(x, y, rc, geom, p):
+    """Real points plus ghost copies (image +1) of grains within rc of the seam at 0."""
+    n = x.shape[0]
+    cnt = 0
+    for i in range(n):
+        if geom == GEOM_PLANAR:
+            if x[i] < rc:
+                cnt += 1
+        else:
+            if y[i] < rc:   # distance to the ray θ = 0 (sector narrower than π)
+                cnt += 1
+    m = n + cnt
+    px = np.empty(m)
+    py = np.empty(m)
+    pid = np.empty(m, np.int64)
+    ps = np.zeros(m, np.int8)
+    for i in range(n):
+        px[i] = x[i]
+        py[i] = y[i]
+        pid[i] = i
+    k = n
+    c = p[P_COS]
+    sn = p[P_SIN]
+    for i in range(n):
+        if geom == GEOM_PLANAR:
+            if x[i] < rc:
+                px[k] = x[i] + p[P_L]
+                py[k] = y[i]
+                pid[k] = i
+                ps[k] = 1
+                k += 1
+        else:
+            if y[i] < rc:
+                px[k] = c * x[i] - sn * y[i]
+                py[k] = sn * x[i] + c * y[i]
+                pid[k] = i
+                ps[k] = 1
+                k += 1
+    return px, py, pid, ps
+
+
+@nb.njit(cache=True)
+def build_verlet_list(x, y, rad, body, skin, p, start, nbr, img):
+    """Fill the CSR half list; return the number of pairs needed.
+
+    If the return value exceeds ``nbr.shape[0]`` the list is incomplete and the
+    caller must grow the buffers and call again.
+    """
+    n = x.shape[0]
+    geom = int(p[P_GEOM])
+    rmax = 0.0
+    rmax_flow = 0.0
+    for i in range(n):
+        if rad[i] > rmax:
+            rmax = rad[i]
+        if body[i] == 0 and rad[i] > rmax_flow:
+            rmax_flow = rad[i]
+    rc = max(rmax_flow + rmax, 2.0 * rmax_flow) + skin
+    px, py, pid, ps = _ghosts(x, y, rc, geom, p)
+    m = px.shape[0]
+    xmin = px.min()
+    ymin = py.min()
+    nxc = max(1, int((px.max() - xmin) / rc) + 1)
+    nyc = max(1, int((py.max() - ymin) / rc) + 1)
+    ncell = nxc * nyc
+    # counting sort of points into cells
+    cell_of = np.empty(m, np.int64)
+    counts = np.zeros(ncell + 1, np.int64)
+    for k in range(m):
+        cx = int((px[k] - xmin) / rc)
+        cy = int((py[k] - ymin) / rc)
+        c = cy * nxc + cx
+        cell_of[k] = c
+        counts[c + 1] += 1
+    for c in range(ncell):
+        counts[c + 1] += counts[c]
+    order = np.empty(m, np.int64)
+    fill = counts[:-1].copy()
+    for k in range(m):
+        c = cell_of[k]
+        order[fill[c]] = k
+        fill[c] += 1
+    # candidate pairs -> (a, b, s) with a < b
+    cap = nbr.shape[0]
+    pa = np.empty(cap, np.int64)
+    pb = np.empty(cap, np.int64)
+    psd = np.empty(cap, np.int8)
+    npairs = 0
+    for i in range(n):
+        cx = int((x[i] - xmin) / rc)
+        cy = int((y[i] - ymin) / rc)
+        for ddy in range(-1, 2):
+            yy = cy + ddy
+            if yy < 0 or yy >= nyc:
+                continue
+            for ddx in range(-1, 2):
+                xx = cx + ddx
+                if xx < 0 or xx >= nxc:
+                    continue
+                c = yy * nxc + xx
+                for q in range(counts[c], counts[c + 1]):
+                    k = order[q]
+                    j = pid[k]
+                    s = ps[k]
+                    if j == i:
+                        continue
+                    if s == 0 and j < i:
+                        continue
+                    if body[i] > 0 and body[j] > 0:
+                        continue
+                    dx = x[i] - px[k]
+                    dy = y[i] - py[k]
+                    cut = rad[i] + rad[j] + skin
+                    if dx * dx + dy * dy >= cut * cut:
+                        continue
+                    if npairs < cap:
+                        if i < j:
+                            pa[npairs] = i
+                            pb[npairs] = j
+                            psd[npairs] = s
+                        else:
+                            pa[npairs] = j
+                            pb[npairs] = i
+                            psd[npairs] = -s
+                    npairs += 1
+    if npairs > cap:
+        return npairs
+    # CSR by row a, rows sorted by b
+    for a in range(n + 1):
+        start[a] = 0
+    for q in range(npairs):
+        start[pa[q] + 1] += 1
+    for a in range(n):
+        start[a + 1] += start[a]
+    pos = start[:-1].copy()
+    for q in range(npairs):
+        a = pa[q]
+        nbr[pos[a]] = pb[q]
+        img[pos[a]] = psd[q]
+        pos[a] += 1
+    for a in range(n):
+        lo = start[a]
+        hi = start[a + 1]
+        for u in range(lo + 1, hi):   # insertion sort: rows are short
+            kb = nbr[u]
+            ks = img[u]
+            v = u - 1
+            while v >= lo and nbr[v] > kb:
+                nbr[v + 1] = nbr[v]
+                img[v + 1] = img[v]
+                v -= 1
+            nbr[v + 1] = kb
+            img[v + 1] = ks
+    return npairs
+
+
+@nb.njit(cache=True)
+def carry_history(old_start, old_nbr, old_hist, new_start, new_nbr, new_hist):
+    """Copy the tangential history of pairs present in both lists (merge per row).
+
+    A pair is identified by its two grains, not its image code, so a contact
+    whose grain crossed the periodic seam keeps its history.
+    """
+    n = new_start.shape[0] - 1
+    for a in range(n):
+        u = old_start[a]
+        ue = old_start[a + 1]
+        for k in range(new_start[a], new_start[a + 1]):
+            b = new_nbr[k]
+            while u < ue and old_nbr[u] < b:
+                u += 1
+            if u < ue and old_nbr[u] == b:
+                new_hist[k] = old_hist[u]
+            else:
+                new_hist[k] = 0.0
+
+
+@nb.njit(cache=True)
+def max_displacement2(x, y, xref, yref):
+    m = 0.0
+    for i in range(x.shape[0]):
+        dx = x[i] - xref[i]
+        dy = y[i] - yref[i]
+        d2 = dx * dx + dy * dy
+        if d2 > m:
+            m = d2
+    return m
+
+
+class NeighborList:
+    """Verlet list buffers, their growth, and history carry-over.
+
+    Attributes ``start, nbr, img, hist, fn, ft`` are the arrays the kernels use;
+    ``xref, yref`` the positions at the last build; ``builds`` counts rebuilds.
+    """
+
+    def __init__(self, n, skin, capacity=None):
+        self.skin = float(skin)
+        self.n = n
+        cap = capacity or max(64, 6 * n)
+        self.start = np.zeros(n + 1, np.int64)
+        self._alloc(cap)
+        self.npairs = 0
+        self.builds = 0
+        self.xref = np.zeros(n)
+        self.yref = np.zeros(n)
+
+    def _alloc(self, cap):
+        self.nbr = np.zeros(cap, np.int64)
+        self.img = np.zeros(cap, np.int8)
+        self.hist = np.zeros(cap)
+        self.fn = np.zeros(cap)
+        self.ft = np.zeros(cap)
+
+    @property
+    def capacity(self):
+        return self.nbr.shape[0]
+
+    def build(self, x, y, rad, body, p):
+        """Rebuild from the current positions, carrying over tangential history."""
+        old_start = self.start.copy()
+        old_nbr = self.nbr
+        old_hist = self.hist
+        start = np.zeros_like(self.start)
+        nbr = np.zeros_like(self.nbr)
+        img = np.zeros_like(self.img)
+        need = build_verlet_list(x, y, rad, body, self.skin, p, start, nbr, img)
+        if need > nbr.shape[0]:
+            cap = int(math.ceil(need * 1.25)) + 16
+            nbr = np.zeros(cap, np.int64)
+            img = np.zeros(cap, np.int8)
+            need2 = build_verlet_list(x, y, rad, body, self.skin, p, start, nbr, img)
+            assert need2 == need
+        hist = np.zeros(nbr.shape[0])
+        carry_history(old_start, old_nbr, old_hist, start, nbr, hist)
+        self.start, self.nbr, self.img, self.hist = start, nbr, img, hist
+        if self.fn.shape[0] != nbr.shape[0]:
+            self.fn = np.zeros(nbr.shape[0])
+            self.ft = np.zeros(nbr.shape[0])
+        self.npairs = need
+        self.builds += 1
+        self.xref[:] = x
+        self.yref[:] = y
+
+    def needs_rebuild(self, x, y):
+        return max_displacement2(x, y, self.xref, self.yref) > (0.5 * self.skin) ** 2

@@ -1,0 +1,90 @@
+"""Wall kinematics and wall loads, per geometry (numba kernels).
+
+Wall grains are glued into rigid bodies with prescribed motion (infinite
+mass).  Grains are stored flowing first, then wall 1, then wall 2:
+``ranges = [n_flow, end_of_wall_1, n]``.
+
+Wall state array ``W`` (indices ``W_*``) holds the wall positions, velocities
+and the loads (forces, torque) exerted on them by the flowing grains in the last
+force evaluation.  Wall parameters ``wp`` (indices ``WP_*``) are constants.
+
+Planar cell: wall 1 = bottom (fixed), wall 2 = top, moving at ``V_w`` along x
+and at ``(P_meas − P_w) d / g_p`` along y, ``P_meas = F_y(top) / L``.
+"""
+from __future__ import annotations
+
+import numba as nb
+
+from ngf.dem.contact import GEOM_PLANAR
+
+# wall state
+W_X = 0        # planar: top-wall travel along x;   annular: inner-wall turn angle
+W_Y = 1        # planar: top-wall height (centre line); annular: outer radius R_o
+W_VX = 2       # planar: top-wall velocity along x;  annular: inner-wall angular velocity
+W_VY = 3       # planar: top-wall velocity along y;  annular: dR_o/dt
+W_F1X = 4      # load on wall 1 (x)
+W_F1Y = 5      # load on wall 1 (y)
+W_F2X = 6      # load on wall 2 (x)
+W_F2Y = 7      # load on wall 2 (y)
+W_T1 = 8       # torque on wall 1 about the origin
+W_T2 = 9       # torque on wall 2 about the origin
+W_P2 = 10      # annular: radial load on wall 2 (outward positive)
+N_W = 11
+
+# wall parameters
+WP_VW = 0      # driving speed V_w
+WP_GP = 1      # g_p of the pressure control
+WP_PW = 2      # target pressure P_w
+WP_L = 3       # planar: period; annular: sector angle Θ
+WP_D = 4       # length unit d
+WP_R = 5       # annular: inner radius R
+N_WP = 6
+
+
+@nb.njit(cache=True)
+def move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt):
+    """Advance wall bodies by dt and set their grains' positions and velocities."""
+    if geom == GEOM_PLANAR:
+        vyw = (W[W_F2Y] / wp[WP_L] - wp[WP_PW]) * wp[WP_D] / wp[WP_GP]
+        vxw = wp[WP_VW]
+        W[W_VX] = vxw
+        W[W_VY] = vyw
+        W[W_X] += vxw * dt
+        W[W_Y] += vyw * dt
+        for i in range(ranges[1], ranges[2]):
+            x[i] += vxw * dt
+            y[i] = W[W_Y]
+            vx[i] = vxw
+            vy[i] = vyw
+            w[i] = 0.0
+        for i in range(ranges[0], ranges[1]):
+            vx[i] = 0.0
+            vy[i] = 0.0
+            w[i] = 0.0
+
+
+@nb.njit(cache=True)
+def wall_loads(geom, x, y, fx, fy, ranges, W):
+    """Sum the forces (and torques about the origin) on each wall's grains."""
+    f1x = 0.0
+    f1y = 0.0
+    t1 = 0.0
+    for i in range(ranges[0], ranges[1]):
+        f1x += fx[i]
+        f1y += fy[i]
+        t1 += x[i] * fy[i] - y[i] * fx[i]
+    f2x = 0.0
+    f2y = 0.0
+    t2 = 0.0
+    p2 = 0.0
+    for i in range(ranges[1], ranges[2]):
+        f2x += fx[i]
+        f2y += fy[i]
+        t2 += x[i] * fy[i] - y[i] * fx[i]
+    W[W_F1X] = f1x
+    W[W_F1Y] = f1y
+    W[W_F2X] = f2x
+    W[W_F2Y] = f2y
+    W[W_T1] = t1
+    W[W_T2] = t2
+    W[W_P2] = p2

@@ -1,0 +1,8 @@
+"""Coarse-graining of grain data into fields (paper Appendix, SPEC §6).
+
+Functions take plain arrays (positions, velocities, radii, the contact list
+with its forces), so the run loop calls them on the live state and the same
+functions work offline on saved configurations.
+"""
+from ngf.measure.profiles import grain_stress, strip_profiles  # noqa: F401
+from ngf.measure.bulk import planar_bulk  # noqa: F401

@@ -1,0 +1,72 @@
+"""Bulk averages of the planar cell (SPEC §6).
+
+Over the bulk — the gap without ``exclude`` diameters next to each wall surface —
+per block of snapshots: shear stress τ = |⟨σ_xy⟩|, pressure P = ⟨(σ_xx + σ_yy)/2⟩,
+shear rate γ̇ = slope of a straight-line fit of v_x(y), packing fraction φ;
+then μ = τ/P and I = γ̇ d sqrt(m/P) (2D; d = m = 1).  Values are the mean over
+blocks and errors the standard error of that mean (sample std / sqrt(n_blocks)).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _bulk_mask(y, lo, hi):
+    return (y >= lo) & (y <= hi)
+
+
+def block_bulk(y, vx, sxx, sxy, syy, phi, y_lo, y_hi):
+    """Bulk values of one block of profiles (1-D arrays on the grid y)."""
+    m = _bulk_mask(y, y_lo, y_hi)
+    if m.sum() < 3:
+        raise ValueError("bulk region holds fewer than 3 grid points")
+    P = float(np.mean(0.5 * (sxx[m] + syy[m])))
+    tau = float(abs(np.mean(sxy[m])))
+    slope = float(np.polyfit(y[m], vx[m], 1)[0])
+    gd = abs(slope)
+    return {"tau": tau, "P": P, "gamma_dot": gd, "phi": float(np.mean(phi[m])),
+            "mu": tau / P, "I": gd / np.sqrt(P)}
+
+
+def mean_err(v):
+    v = np.asarray(v, float)
+    if v.size < 2:
+        return float(v.mean()), float("nan")
+    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size))
+
+
+def planar_bulk(ds, exclude=None):
+    """Bulk μ, I, P, γ̇, φ with block-average errors from a planar run Dataset.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The output of :func:`ngf.dem.run` for a :class:`ngf.dem.PlanarCell`.
+    exclude : float, optional
+        Distance [d] excluded next to each wall surface; defaults to the value
+        the run was made with (attribute ``cell_exclude``).
+
+    Returns
+    -------
+    dict with ``mu, mu_err, I, I_err, P, P_err, tau, tau_err, gamma_dot,
+    gamma_dot_err, phi, phi_err, n_blocks`` and ``blocks`` (per-block values).
+    """
+    if exclude is None:
+        exclude = float(ds.attrs["cell_exclude"])
+    y = ds["y"].values
+    r_wall = float(ds.attrs.get("cell_wall_radius", 1.0))
+    blocks = []
+    for b in range(ds.sizes["block"]):
+        y_top = float(ds["block_wall_y"].values[b])
+        lo = r_wall + exclude                 # bottom wall centres at y = 0
+        hi = y_top - r_wall - exclude
+        blocks.append(block_bulk(y, ds["v_x"].values[b], ds["sigma_xx"].values[b],
+                                 ds["sigma_xy"].values[b], ds["sigma_yy"].values[b],
+                                 ds["phi"].values[b], lo, hi))
+    out = {"n_blocks": len(blocks), "exclude": float(exclude)}
+    for key in ("mu", "I", "P", "tau", "gamma_dot", "phi"):
+        m, e = mean_err([b[key] for b in blocks])
+        out[key] = m
+        out[key + "_err"] = e
+    out["blocks"] = blocks
+    return out

@@ -1,0 +1,127 @@
+"""Per-grain stress and line-weighted profiles.
+
+Per-grain contact stress (compression positive), for grain a in contact with b
+through the unit normal n (from b to a), lever ``l_a`` and force ``F`` on a::
+
+    σ^a_{αβ} = -(1/A^a) Σ_b F_α r_β,   r = -l_a n   ⇒   σ^a_{αβ} = (l_a/A^a) Σ_b F_α n_β
+
+with ``A^a = π r_a²``.  Profiles follow the paper's Appendix.  In the planar
+cell the weight of disk i at height y is its chord ``c_i(y) = 2 sqrt(r_i² −
+(y − y_i)²)``, the planar form of the intercepted angle ψ_i(r)::
+
+    φ(y)     = Σ_i c_i(y) / L                       (packing fraction)
+    v_x(y)   = Σ_i c_i(y) v_i / Σ_i c_i(y)            (Eq. 7, planar)
+    σ_αβ(y)  = Σ_i c_i(y) σ^i_αβ / L                 (Eq. 9, planar)
+
+so that ∫ σ_αβ(y) dy · L = Σ_i A^i σ^i_αβ = Σ_contacts F ⊗ (branch vector).
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ngf.dem.contact import GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN, image_of, force_back
+
+# per-grain stress components
+S_XX, S_XY, S_YX, S_YY = 0, 1, 2, 3
+
+
+@nb.njit(cache=True)
+def grain_stress(x, y, rad_contact, rad_area, start, nbr, img, fn, ft, p):
+    """Contact stress of every grain, shape (n, 4): xx, xy, yx, yy (compression > 0).
+
+    ``rad_contact`` are the radii the contact law used (lever arms), ``rad_area``
+    those that give the grain area ``π r²``.  Uses the pair forces ``fn, ft``
+    stored by the last force evaluation.
+    """
+    n = x.shape[0]
+    geom = int(p[P_GEOM])
+    sig = np.zeros((n, 4))
+    for a in range(n):
+        for k in range(start[a], start[a + 1]):
+            if fn[k] == 0.0 and ft[k] == 0.0:
+                continue
+            b = nbr[k]
+            s = img[k]
+            xb, yb, _, _ = image_of(geom, s, x[b], y[b], 0.0, 0.0, p)
+            dx = x[a] - xb
+            dy = y[a] - yb
+            dist = math.sqrt(dx * dx + dy * dy)
+            nx = dx / dist
+            ny = dy / dist
+            delta = rad_contact[a] + rad_contact[b] - dist
+            la = rad_contact[a] - 0.5 * delta
+            lb = rad_contact[b] - 0.5 * delta
+            gx = fn[k] * nx - ft[k] * ny
+            gy = fn[k] * ny + ft[k] * nx
+            ca = la / (math.pi * rad_area[a] ** 2)
+            sig[a, 0] += ca * gx * nx
+            sig[a, 1] += ca * gx * ny
+            sig[a, 2] += ca * gy * nx
+            sig[a, 3] += ca * gy * ny
+            # grain b: force -F, branch +l_b n; in b's own frame (rotate back)
+            gbx, gby = force_back(geom, s, gx, gy, p)
+            nbx, nby = force_back(geom, s, nx, ny, p)
+            cb = lb / (math.pi * rad_area[b] ** 2)
+            sig[b, 0] += cb * gbx * nbx
+            sig[b, 1] += cb * gbx * nby
+            sig[b, 2] += cb * gby * nbx
+            sig[b, 3] += cb * gby * nby
+    return sig
+
+
+@nb.njit(cache=True)
+def strip_profiles(yg, nf, y, rad, vx, vy, sig, length):
+    """Chord-weighted profiles on the grid ``yg`` (uniform spacing) over grains 0..nf-1.
+
+    Returns an array (7, len(yg)): Σc/L (packing fraction), Σc v_x, Σc v_y, Σc
+    (for the velocity mean), and Σc σ_xx/L, Σc σ_xy_sym/L, Σc σ_yy/L.  The
+    velocity profile is row1/row3; sums over snapshots stay additive.
+    """
+    m = yg.shape[0]
+    h = yg[1] - yg[0]
+    out = np.zeros((7, m))
+    for i in range(nf):
+        r = rad[i]
+        lo = int(math.ceil((y[i] - r - yg[0]) / h))
+        hi = int(math.floor((y[i] + r - yg[0]) / h))
+        if lo < 0:
+            lo = 0
+        if hi > m - 1:
+            hi = m - 1
+        sxy = 0.5 * (sig[i, 1] + sig[i, 2])
+        for k in range(lo, hi + 1):
+            dy = yg[k] - y[i]
+            c2 = r * r - dy * dy
+            if c2 <= 0.0:
+                continue
+            c = 2.0 * math.sqrt(c2)
+            out[0, k] += c / length
+            out[1, k] += c * vx[i]
+            out[2, k] += c * vy[i]
+            out[3, k] += c
+            out[4, k] += c * sig[i, 0] / length
+            out[5, k] += c * sxy / length
+            out[6, k] += c * sig[i, 3] / length
+    return out
+
+
+def moving_average(f, h, width=1.0, axis=-1):
+    """Central moving average of width ``width`` on a uniform grid of spacing ``h``.
+
+    Near the ends the window is truncated to the points available.
+    """
+    k = max(1, int(round(width / h)))
+    if k % 2 == 0:
+        k += 1
+    f = np.moveaxis(np.asarray(f, float), axis, -1)
+    pad = k // 2
+    c = np.cumsum(np.pad(f, [(0, 0)] * (f.ndim - 1) + [(1, 0)]), axis=-1)
+    n = f.shape[-1]
+    idx = np.arange(n)
+    lo = np.clip(idx - pad, 0, n)
+    hi = np.clip(idx + pad + 1, 0, n)
+    out = (c[..., hi] - c[..., lo]) / (hi - lo)
+    return np.moveaxis(out, -1, axis)
