@@ -42,13 +42,15 @@ P_COS = 8     # annular: cos Θ (image rotation)
 P_SIN = 9     # annular: sin Θ
 P_SKIN = 10   # Verlet skin
 P_GEOM = 11   # geometry code (GEOM_*)
-N_PARAMS = 12
+P_GX = 12     # body acceleration (gravity) on flowing grains, x
+P_GY = 13     # body acceleration, y
+N_PARAMS = 14
 
 GEOM_PLANAR = 0
 GEOM_ANNULAR = 1
 
 
-def pack_params(material, dt, skin, geom, L=0.0, theta=0.0):
+def pack_params(material, dt, skin, geom, L=0.0, theta=0.0, gravity=(0.0, 0.0)):
     """Build the kernel parameter array from a Material and run settings."""
     p = np.zeros(N_PARAMS)
     g0, g1 = material.damping_law()
@@ -64,6 +66,8 @@ def pack_params(material, dt, skin, geom, L=0.0, theta=0.0):
     p[P_SIN] = math.sin(theta)
     p[P_SKIN] = skin
     p[P_GEOM] = geom
+    p[P_GX] = gravity[0]
+    p[P_GY] = gravity[1]
     return p
 
 

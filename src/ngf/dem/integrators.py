@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numba as nb
 
-from ngf.dem.contact import P_DT, P_GEOM, P_SKIN, pair_forces
+from ngf.dem.contact import P_DT, P_GEOM, P_GX, P_GY, P_SKIN, pair_forces
 from ngf.dem.walls import W_F1X, move_walls, wall_loads
 
 VERLET = 0
@@ -69,6 +69,8 @@ def advance(integ, nsteps, start_at_forces,
     nf = ranges[0]
     lim2 = (0.5 * p[P_SKIN]) ** 2
     hdt = 0.5 * dt
+    gx = p[P_GX]
+    gy = p[P_GY]
     dt2 = 0.5 * dt * dt
     dt3 = dt * dt * dt / 6.0
     done = 0
@@ -101,8 +103,8 @@ def advance(integ, nsteps, start_at_forces,
         wall_loads(geom, x, y, fx, fy, ranges, W)
         if integ == VERLET:
             for i in range(nf):
-                ax[i] = fx[i] * inv_m[i]
-                ay[i] = fy[i] * inv_m[i]
+                ax[i] = fx[i] * inv_m[i] + gx
+                ay[i] = fy[i] * inv_m[i] + gy
                 aw[i] = tq[i] * inv_i[i]
                 vx[i] += hdt * ax[i]
                 vy[i] += hdt * ay[i]
@@ -110,8 +112,8 @@ def advance(integ, nsteps, start_at_forces,
         else:
             for i in range(nf):
                 # Δ in units of a: x += G0 Δa dt²/2, v += G1 Δa dt/2, a += G2 Δa, b += G3 Δa 3/dt
-                dax = fx[i] * inv_m[i] - ax[i]
-                day = fy[i] * inv_m[i] - ay[i]
+                dax = fx[i] * inv_m[i] + gx - ax[i]
+                day = fy[i] * inv_m[i] + gy - ay[i]
                 daw = tq[i] * inv_i[i] - aw[i]
                 x[i] += G0 * dax * dt2
                 y[i] += G0 * day * dt2

@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from ngf.dem.contact import pack_params
+from ngf.dem.contact import P_GX, P_GY, pack_params
 from ngf.dem.integrators import ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance
 from ngf.dem.neighbors import NeighborList
 from ngf.errors import check_choice, check_number
@@ -38,7 +38,7 @@ class Simulation:
     """
 
     def __init__(self, cell, material, seed=0, integrator="verlet", dt_fraction=0.01,
-                 skin=DEFAULT_SKIN, state=None, walls=None):
+                 skin=DEFAULT_SKIN, state=None, walls=None, gravity=(0.0, 0.0)):
         check_choice("integrator", integrator, tuple(INTEGRATORS))
         self.skin = check_number("skin", skin, 0.0, 2.0, lo_open=True)
         self.dt_fraction = check_number("dt_fraction", dt_fraction, 0.0, 0.2, lo_open=True)
@@ -50,7 +50,8 @@ class Simulation:
         self.integ = INTEGRATORS[integrator]
         self.dt = material.time_step(dt_fraction)
         L, theta = cell.period()
-        self.p = pack_params(material, self.dt, self.skin, cell.geom, L=L, theta=theta)
+        self.p = pack_params(material, self.dt, self.skin, cell.geom, L=L, theta=theta,
+                             gravity=tuple(float(g) for g in gravity))
         self.rng = np.random.default_rng(self.seed)
         if state is None:
             state, W, wp = cell.initial_state(material, self.rng, self.p)
@@ -79,8 +80,9 @@ class Simulation:
         pair_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, st.inv_m, nl.start, nl.nbr, nl.img,
                     hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, self.p)
         wall_loads(self.cell.geom, st.x, st.y, st.fx, st.fy, st.ranges, self.W)
-        st.ax[:] = st.fx * st.inv_m
-        st.ay[:] = st.fy * st.inv_m
+        flow = st.body == 0
+        st.ax[:] = st.fx * st.inv_m + np.where(flow, self.p[P_GX], 0.0)
+        st.ay[:] = st.fy * st.inv_m + np.where(flow, self.p[P_GY], 0.0)
         st.aw[:] = st.tq * st.inv_i
 
     def advance(self, nsteps):

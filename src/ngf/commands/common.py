@@ -1,0 +1,53 @@
+"""Arguments shared by the DEM commands and the run-to-file plumbing."""
+from __future__ import annotations
+
+import json
+import sys
+
+from ngf.errors import ParameterError
+
+
+def add_material_args(p):
+    g = p.add_argument_group("material (SPEC §2)")
+    g.add_argument("--mu-surf", type=float, default=0.4, help="surface friction μ_surf (default 0.4)")
+    g.add_argument("--e", type=float, default=0.1, help="restitution coefficient (default 0.1)")
+    g.add_argument("--damping", default="restitution", help="restitution | paper | rebound")
+    g.add_argument("--polydispersity", type=float, default=0.2, help="diameters in [1-p, 1+p] (default 0.2)")
+
+
+def add_run_args(p):
+    g = p.add_argument_group("run control (SPEC §5)")
+    g.add_argument("--travel-steady", type=float, default=100.0, help="wall travel before measuring [d] (default 100)")
+    g.add_argument("--travel-average", type=float, default=200.0, help="wall travel of the averaging window [d] (default 200)")
+    g.add_argument("--n-snapshots", type=int, default=400, help="snapshots in the window (default 400)")
+    g.add_argument("--n-blocks", type=int, default=8, help="blocks for error bars (default 8)")
+    g.add_argument("--seed", type=int, default=0, help="random seed of the start (default 0)")
+    g.add_argument("--integrator", default="verlet", help="verlet | gear3 (default verlet)")
+    g.add_argument("--dt-fraction", type=float, default=0.01, help="Δt/τ_c (default 0.01)")
+    g.add_argument("--skin", type=float, default=0.3, help="Verlet-list skin [d] (default 0.3)")
+    g.add_argument("--out", required=True, help="output NetCDF file")
+    g.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
+    g.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def material_from(args):
+    from ngf.material import Material
+
+    return Material(mu_surf=args.mu_surf, e=args.e, damping=args.damping,
+                    polydispersity=args.polydispersity)
+
+
+def check_out(path):
+    from ngf.io import check_writable
+
+    if not str(path).endswith(".nc"):
+        raise ParameterError(f"out = {str(path)!r}: expected a file name ending in .nc")
+    return check_writable(path)
+
+
+def emit(args, summary_line, record):
+    if args.json:
+        json.dump(record, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(summary_line)

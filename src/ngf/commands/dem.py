@@ -1,0 +1,45 @@
+"""``ngf dem planar``: one DEM run of a shear cell, written to one NetCDF file."""
+from __future__ import annotations
+
+from ngf.commands.common import add_material_args, add_run_args, check_out, emit, material_from
+
+
+def register(sub):
+    p = sub.add_parser("dem", help="run the DEM in a shear cell")
+    cells = p.add_subparsers(dest="cell", metavar="CELL", parser_class=type(p))
+    pl = cells.add_parser("planar", help="planar shear cell (SPEC §4)")
+    pl.add_argument("--V", type=float, default=0.5, help="dimensionless wall velocity (default 0.5)")
+    pl.add_argument("--gap", type=float, default=50.0, help="gap between the walls [d] (default 50)")
+    pl.add_argument("--width", type=float, default=50.0, help="cell length along the flow [d] (default 50)")
+    pl.add_argument("--exclude", type=float, default=5.0, help="distance next to each wall left out of the bulk [d] (default 5)")
+    add_material_args(pl)
+    add_run_args(pl)
+    pl.set_defaults(func=run_planar)
+    p.set_defaults(func=lambda a: p.print_help() or 2)
+
+
+def run_planar(args):
+    from ngf.dem import PlanarCell, run
+    from ngf.dem.run import Simulation
+    from ngf.io import write_dataset
+
+    mat = material_from(args)
+    cell = PlanarCell(V=args.V, gap=args.gap, width=args.width, travel_steady=args.travel_steady,
+                      travel_average=args.travel_average, n_snapshots=args.n_snapshots,
+                      n_blocks=args.n_blocks, exclude=args.exclude)
+    out = check_out(args.out)
+    sim = Simulation(cell, mat, seed=args.seed, integrator=args.integrator,
+                     dt_fraction=args.dt_fraction, skin=args.skin)
+    ds = run(cell, mat, sim=sim, progress=not args.quiet)
+    write_dataset(ds, out)
+    v = lambda k: float(ds[k].values)  # noqa: E731
+    rec = {"mu": v("bulk_mu"), "mu_err": v("bulk_mu_err"), "I": v("bulk_I"), "I_err": v("bulk_I_err"),
+           "P": v("bulk_P"), "P_err": v("bulk_P_err"), "phi": v("bulk_phi"), "gamma_dot": v("bulk_gamma_dot"),
+           "wall_mu": v("wall_mu") if "wall_mu" in ds else None,
+           "n_grains": ds.attrs["n_grains"], "steps": ds.attrs["steps"],
+           "grain_steps_per_s": ds.attrs["grain_steps_per_s"], "wall_time_s": ds.attrs["wall_time_s"],
+           "out": str(out)}
+    line = (f"mu = {rec['mu']:.4f} ± {rec['mu_err']:.4f} at I = {rec['I']:.4g} ± {rec['I_err']:.2g} "
+            f"(P = {rec['P']:.3f}, phi = {rec['phi']:.3f}); {rec['n_grains']} grains, {rec['steps']} steps, "
+            f"{rec['grain_steps_per_s']:.3g} grain-steps/s -> {out}")
+    emit(args, line, rec)

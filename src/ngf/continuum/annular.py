@@ -1,0 +1,291 @@
+"""NGF in the annular (Couette) cell: axisymmetric solve, general mu(r), wall-speed root-find.
+
+Geometry (SPEC sections 4, 7): inner wall of radius ``R`` turning with
+tangential speed ``V``, fixed outer wall at ``Ro``; stress ratio from torque
+balance (paper Eq. 6) ``mu(r) = mu_wall (R/r)^2`` with ``mu_wall = S_w/P_w``
+and uniform pressure ``P``.  See :mod:`ngf.continuum.fluidity` for the
+equation and its discretisation.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ngf.errors import ParameterError, check_number
+from ngf.continuum.fluidity import (NGFSolution, STATUS_MESSAGES, check_common, check_rheology,
+                                    solve_on_grid)
+
+__all__ = ["solve_annular", "solve_annular_profile", "solve_annular_velocity", "default_points",
+           "H_OVER_XI", "H_MAX", "N_MAX"]
+
+#: default grid spacing as a fraction of the smallest cooperativity length
+H_OVER_XI = 0.01
+#: largest default grid spacing [d]
+H_MAX = 0.05
+#: most grid points the default grid will use (beyond it: status 1)
+N_MAX = 200_001
+
+
+def default_points(L, A, d, dmu_max, *, h_over_xi=H_OVER_XI, h_max=H_MAX, n_max=N_MAX):
+    """Number of nodes of the default uniform grid over a gap ``L`` [d].
+
+    The spacing is ``h = min(h_max d, h_over_xi * xi_min)`` with the smallest
+    cooperativity length ``xi_min = A d / sqrt(dmu_max)`` (``dmu_max`` the
+    largest ``|mu - mu_s|`` in the gap), so that the relative discretisation
+    error of ``g`` stays below 1e-4 wherever ``I > 1e-6`` (measured, see
+    ``docs/continuum.md``).
+
+    Returns
+    -------
+    n : int
+        Node count (>= 3).
+    resolved : bool
+        False if ``n`` was capped at ``n_max`` (the target spacing not reached).
+    """
+    h = h_max * d
+    if dmu_max > 0:
+        h = min(h, h_over_xi * A * d / math.sqrt(dmu_max))
+    n = int(math.ceil(L / h)) + 1
+    if n > n_max:
+        return int(n_max), False
+    return max(n, 3), True
+
+
+def _check_geometry(R, Ro):
+    R = check_number("R", R, 0.0, None, lo_open=True)
+    Ro = check_number("Ro", Ro, 0.0, None, lo_open=True)
+    if not Ro > R:
+        raise ParameterError(f"Ro = {Ro!r}: must exceed R = {R!r} (allowed range is ({R!r}, inf))")
+    return R, Ro
+
+
+def _check_n(n):
+    if n is None:
+        return None
+    return check_number("n", n, 3, None, integer=True)
+
+
+def solve_annular(R, Ro, mu_wall, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None):
+    """Solve NGF in an annulus with the torque-balance stress ``mu = mu_wall (R/r)^2``.
+
+    Parameters
+    ----------
+    R, Ro : float
+        Inner and outer wall radii [d], ``0 < R < Ro``.
+    mu_wall : float
+        Stress ratio at the inner wall, ``S_w / P`` [-], > 0.
+    rheology : LocalRheology
+        The local law (``mu_s`` and the inverse ``I(mu)``).
+    A : float
+        Nonlocal amplitude [-], > 0.
+    bc : {"dirichlet", "neumann"}, optional
+        ``g = g_loc`` (default) or ``g' = 0`` at both walls.
+    d : float, optional
+        Grain diameter [d] (the length in ``xi = A d / sqrt(|mu - mu_s|)``).
+    P : float, optional
+        Pressure [P_w], uniform.
+    m : float, optional
+        Grain mass [m].
+    n : int, optional
+        Number of grid nodes (uniform, walls included).  Default: from
+        :func:`default_points` (converged to 1e-4 relative where I > 1e-6).
+
+    Returns
+    -------
+    NGFSolution
+        Arrays ``r, mu, g, g_loc, I, v`` (and ``P, xi, gdot``), ``status``,
+        ``message``, ``success``, ``info``.  ``v`` is the tangential velocity,
+        0 at ``Ro``; ``sol.V = v[0]`` is the inner-wall speed.
+
+    Raises
+    ------
+    ngf.errors.ParameterError
+        On invalid input (non-finite, ``A <= 0``, ``mu_wall <= 0``, ``Ro <= R``,
+        bad ``bc``...).  Numerical trouble is reported in ``status`` instead.
+
+    Examples
+    --------
+    >>> from ngf.rheology import LocalRheology
+    >>> loc = LocalRheology(mu_s=0.265, mu0=0.27, b=1.45, C=0.025)
+    >>> sol = solve_annular(R=25.0, Ro=75.0, mu_wall=0.40, rheology=loc, A=0.80)
+    >>> sol.success, sol.r[0], sol.r[-1]
+    (True, 25.0, 75.0)
+    """
+    R, Ro = _check_geometry(R, Ro)
+    mu_wall = check_number("mu_wall", mu_wall, 0.0, None, lo_open=True)
+    check_rheology(rheology)
+    A, bc, d, P, m = check_common(A, bc, d, P, m)
+    n = _check_n(n)
+    return _solve(R, Ro, mu_wall, rheology, A, bc, d, P, m, n)
+
+
+def _solve(R, Ro, mu_wall, rheology, A, bc, d, P, m, n):
+    mu_s = rheology.mu_s
+    hint = 0
+    if n is None:
+        dmu_max = max(abs(mu_wall - mu_s), abs(mu_s - mu_wall * (R / Ro) ** 2))
+        n, ok = default_points(Ro - R, A, d, dmu_max)
+        hint = 0 if ok else 1
+    r = np.linspace(R, Ro, n)
+    mu = mu_wall * (R / r) ** 2
+    info = {"R": R, "Ro": Ro, "mu_wall": mu_wall, "h": (Ro - R) / (n - 1)}
+    return solve_on_grid(r, mu, rheology, A, geometry="annular", bc=bc, d=d, P=P, m=m, info=info,
+                         status_hint=hint)
+
+
+def solve_annular_profile(r, mu, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None):
+    """Solve NGF in an annulus for a given (e.g. measured) stress-ratio profile.
+
+    ``mu`` (and ``P`` if it is an array) are interpolated linearly from the
+    points ``r`` onto a uniform solver grid spanning ``[r[0], r[-1]]`` (the
+    walls).  With ``n = len(r)`` and a uniform ``r`` the solve uses ``r``
+    itself.
+
+    Parameters
+    ----------
+    r : array_like, shape (k,)
+        Strictly increasing radii [d] (k >= 3), ``r[0] > 0``; the walls are
+        ``r[0]`` and ``r[-1]``.
+    mu : array_like, shape (k,)
+        Stress ratio ``tau/P`` [-] at ``r`` (finite, >= 0).
+    rheology, A, bc, d, m
+        As in :func:`solve_annular`.
+    P : float or array_like, shape (k,)
+        Pressure [P_w], uniform or a profile at ``r`` (> 0).
+    n : int, optional
+        Solver grid nodes; default from :func:`default_points`.
+
+    Returns
+    -------
+    NGFSolution
+        On the solver grid (``info`` has ``R = r[0]``, ``Ro = r[-1]``,
+        ``mu_wall = mu`` interpolated at ``R``).
+    """
+    r = np.asarray(r, dtype=float)
+    mu = np.asarray(mu, dtype=float)
+    if r.ndim != 1 or r.size < 3 or mu.shape != r.shape:
+        raise ParameterError(f"r, mu: shapes {r.shape}, {mu.shape}; expected equal 1-D arrays of >= 3 points")
+    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(mu))):
+        raise ParameterError("r, mu: non-finite values; expected finite numbers")
+    if r[0] <= 0 or np.any(np.diff(r) <= 0):
+        raise ParameterError(f"r: must be strictly increasing with r[0] > 0 (r[0] = {r[0]!r})")
+    if np.any(mu < 0):
+        raise ParameterError(f"mu = {float(mu.min())!r}: allowed range is [0, inf)")
+    check_rheology(rheology)
+    if np.ndim(P) != 0:
+        P = np.asarray(P, dtype=float)
+        if P.shape != r.shape or not np.all(np.isfinite(P)) or np.any(P <= 0):
+            raise ParameterError("P: expected a positive finite number or an array like r")
+    A, bc, d, P, m = check_common(A, bc, d, P, m)
+    n = _check_n(n)
+    hint = 0
+    if n is None:
+        n, ok = default_points(r[-1] - r[0], A, d, float(np.max(np.abs(mu - rheology.mu_s))))
+        hint = 0 if ok else 1
+    h = np.diff(r)
+    if n == r.size and np.allclose(h, h[0], rtol=1e-12, atol=0):
+        x, mux, Px = r, mu, P
+    else:
+        x = np.linspace(r[0], r[-1], n)
+        mux = np.interp(x, r, mu)
+        Px = P if np.ndim(P) == 0 else np.interp(x, r, P)
+    info = {"R": float(r[0]), "Ro": float(r[-1]), "mu_wall": float(mux[0]),
+            "h": float((r[-1] - r[0]) / (n - 1))}
+    return solve_on_grid(x, mux, rheology, A, geometry="annular", bc=bc, d=d, P=Px, m=m, info=info,
+                         status_hint=hint)
+
+
+def solve_annular_velocity(R, Ro, V, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None,
+                           rtol=1e-10, mu_max=None):
+    """Find the inner-wall stress ratio for which the inner wall moves at ``V``.
+
+    Solves ``v(R; mu_wall) = V`` for ``mu_wall`` by Brent's method (each
+    evaluation one :func:`solve_annular`).  ``v(R)`` is 0 for ``mu_wall <=
+    mu_s`` and increases with ``mu_wall``; the upper end of the bracket is
+    doubled from ``mu_s`` until it passes ``V``.  The grid is fixed during the
+    search (the default grid of the upper bracket end), so the returned
+    solution satisfies ``|v(R) - V| <= rtol V`` on its own grid.
+
+    Parameters
+    ----------
+    R, Ro, rheology, A, bc, d, P, m, n
+        As in :func:`solve_annular`.
+    V : float
+        Inner-wall tangential speed [d sqrt(P_w/m)], > 0.
+    rtol : float, optional
+        Relative tolerance on ``v(R)`` (default 1e-10).
+    mu_max : float, optional
+        Largest ``mu_wall`` to try (default ``mu_s + 100``); not reaching
+        ``V`` below it is reported as ``status = 2``.
+
+    Returns
+    -------
+    NGFSolution
+        The solution at the root; ``info["mu_wall"]`` is the root, and
+        ``info["V_target"]``, ``info["nfev"]`` record the search.  Status 2
+        (``success`` False) if no bracket or no convergence.
+    """
+    from scipy.optimize import brentq
+
+    R, Ro = _check_geometry(R, Ro)
+    V = check_number("V", V, 0.0, None, lo_open=True)
+    check_rheology(rheology)
+    A, bc, d, P, m = check_common(A, bc, d, P, m)
+    n = _check_n(n)
+    rtol = check_number("rtol", rtol, 1e-15, 1e-2)
+    mu_s = rheology.mu_s
+    mu_max = mu_s + 100.0 if mu_max is None else check_number("mu_max", mu_max, mu_s, None, lo_open=True)
+    nfev = [0]
+
+    def wall_speed(muw, nn):
+        nfev[0] += 1
+        return _solve(R, Ro, muw, rheology, A, bc, d, P, m, nn)
+
+    lo = mu_s if mu_s > 0 else 1e-12
+    step = max(0.05, 0.25 * mu_s)
+    hi = lo + step
+    while True:
+        nn = n
+        if nn is None:
+            nn = _solve_grid_n(R, Ro, hi, mu_s, A, d)
+        sol = wall_speed(hi, nn)
+        if not sol.success:
+            return _failed(sol, f"solve failed at mu_wall = {hi!r}: {sol.message}", V, nfev[0])
+        if sol.V >= V:
+            break
+        lo = hi
+        step *= 2.0
+        if hi >= mu_max:
+            return _failed(sol, f"inner-wall speed {sol.V:.6g} < V = {V!r} even at mu_wall = {hi!r}",
+                           V, nfev[0])
+        hi = min(hi + step, mu_max)
+
+    def f(muw):
+        return wall_speed(muw, nn).V - V
+
+    try:
+        root, res = brentq(f, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200,
+                           full_output=True, disp=False)
+    except ValueError as exc:  # no sign change (should not happen)
+        return _failed(sol, f"root bracket lost: {exc}", V, nfev[0])
+    sol = wall_speed(root, nn)
+    info = dict(sol.info, V_target=V, nfev=nfev[0])
+    status, message = sol.status, sol.message
+    if not res.converged or abs(sol.V - V) > rtol * V:
+        status, message = 2, (f"root-find did not reach rtol = {rtol!r}: v(R) = {sol.V!r}, "
+                              f"V = {V!r} ({res.flag})")
+    return NGFSolution(status, message, info, **{k: getattr(sol, k) for k in NGFSolution._arrays})
+
+
+def _solve_grid_n(R, Ro, mu_wall, mu_s, A, d):
+    dmu_max = max(abs(mu_wall - mu_s), abs(mu_s - mu_wall * (R / Ro) ** 2))
+    return default_points(Ro - R, A, d, dmu_max)[0]
+
+
+def _failed(sol, message, V, nfev):
+    info = dict(sol.info, V_target=V, nfev=nfev)
+    return NGFSolution(2, message, info, **{k: getattr(sol, k) for k in NGFSolution._arrays})
+
+
+STATUS_MESSAGES.setdefault(2, "root-find for the inner-wall speed failed")
