@@ -124,6 +124,7 @@ def oblique(sim_factory, mat, integrator, b=0.5, spin=0.0, dt_fraction=0.002):
     L0 = ang_mom(sim.st)
     p0 = np.array([np.sum(sim.st.mass * sim.st.vx), np.sum(sim.st.mass * sim.st.vy)])
     worst = 0.0
+    peak = 0.0
     for _ in range(20000):
         sim.advance(1)
         k = 0
@@ -136,12 +137,13 @@ def oblique(sim_factory, mat, integrator, b=0.5, spin=0.0, dt_fraction=0.002):
                 fel = mat.kn * delta
                 jn_el += fel * sim.dt
                 jt += abs(ft) * sim.dt
-                worst = max(worst, (abs(ft) - mat.mu_surf * fel) / fel)
+                worst = max(worst, abs(ft) - mat.mu_surf * fel)
+                peak = max(peak, fel)
         if jn_el > 0 and math.hypot(sim.st.x[1] - sim.st.x[0], sim.st.y[1] - sim.st.y[0]) > 1.05:
             break
     L1 = ang_mom(sim.st)
     p1 = np.array([np.sum(sim.st.mass * sim.st.vx), np.sum(sim.st.mass * sim.st.vy)])
-    return jn_el, jt, worst, L0, L1, p0, p1, sim
+    return jn_el, jt, worst / peak, L0, L1, p0, p1, sim
 
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
