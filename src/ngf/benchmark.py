@@ -24,7 +24,7 @@ def planar_throughput(gap=50.0, width=50.0, V=0.5, mu_surf=0.4, steps=10000, rep
     for name in integrators:
         check_choice("integrator", name, ("verlet", "gear3"))
     mat = Material(mu_surf=mu_surf)
-    cell = PlanarCell(V=V, gap=gap, width=width)
+    cell = PlanarCell(V=V, gap=gap, width=width, exclude=min(5.0, gap / 4))
     base = Simulation(cell, mat, seed=seed, integrator="verlet")
     n_grow = int(cell.grow_time / base.dt)
     stages = 20

@@ -1,0 +1,95 @@
+"""The `ngf dem planar` and `ngf bench` commands: output, metadata, bad input."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from ngf.cli import main
+
+def cli(argv):
+    """Exit status of `ngf ARGV` (argparse's own errors exit through SystemExit)."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+TINY = ["--V", "1.0", "--gap", "10", "--width", "10", "--travel-steady", "3", "--travel-average", "3",
+        "--n-snapshots", "16", "--n-blocks", "4", "--exclude", "2", "--quiet"]
+
+
+def test_planar_json_and_file(tmp_path, capsys):
+    out = tmp_path / "run.nc"
+    rc = main(["dem", "planar", *TINY, "--mu-surf", "0.2", "--seed", "3", "--out", str(out), "--json"])
+    assert rc == 0
+    rec = json.loads(capsys.readouterr().out)
+    for k in ("mu", "mu_err", "I", "I_err", "P", "phi", "n_grains", "steps", "grain_steps_per_s", "out"):
+        assert k in rec
+    assert rec["out"] == str(out)
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    a = ds.attrs
+    assert a["material_mu_surf"] == 0.2 and a["seed"] == 3 and a["cell_V"] == 1.0
+    assert a["ngf_version"] and a["integrator"] == "verlet" and a["dt_fraction"] == 0.01
+    for k in ("material_e", "material_kn", "material_kt_kn", "material_polydispersity", "material_damping",
+              "cell_gap", "cell_width", "cell_travel_steady", "cell_travel_average", "cell_n_snapshots",
+              "cell_gp", "skin", "dt", "d", "m", "P_w"):
+        assert k in a, k
+    for v in ("wall_x", "wall_y", "wall_shear_force", "wall_normal_force", "v_x", "sigma_xy", "phi",
+              "final_x", "final_radius", "bulk_mu", "bulk_I"):
+        assert v in ds, v
+    assert ds["v_x"].dims == ("block", "y") and ds.sizes["block"] == 4
+    assert int(ds["block_snapshots"].sum()) == 16
+    assert float(ds["bulk_mu"]) == pytest.approx(rec["mu"])
+    # the wall travel equals V t
+    np.testing.assert_allclose(ds["wall_x"].values, 1.0 * ds["t"].values, rtol=1e-9)
+    ds.close()
+    assert [p.name for p in tmp_path.iterdir()] == ["run.nc"]   # no temp files left
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--V", "-1"], "V = -1.0"),
+    (["--V", "nan"], "V = nan"),
+    (["--mu-surf", "inf"], "mu_surf"),
+    (["--gap", "2"], "gap = 2.0"),
+    (["--integrator", "euler"], "integrator = 'euler'"),
+    (["--damping", "viscous"], "damping = 'viscous'"),
+    (["--dt-fraction", "0.5"], "dt_fraction = 0.5"),
+    (["--n-blocks", "1"], "n_blocks = 1"),
+    (["--seed", "-4"], "seed = -4"),
+    (["--V", "fast"], "--V"),
+])
+def test_bad_input_exit_2_one_line_no_file(tmp_path, capsys, args, needle):
+    out = tmp_path / "run.nc"
+    base = ["dem", "planar", "--V", "1.0", "--gap", "10", "--width", "10", "--exclude", "2", "--quiet"]
+    assert cli(base + args + ["--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err, err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_output_is_refused_before_running(tmp_path, capsys):
+    rc = main(["dem", "planar", *TINY, "--out", str(tmp_path / "run.txt")])
+    assert rc == 2 and "out =" in capsys.readouterr().err
+    (tmp_path / "sub").mkdir()
+    rc = main(["dem", "planar", *TINY, "--out", str(tmp_path / "sub")])
+    assert rc == 2
+
+
+def test_bench_json(capsys):
+    rc = main(["bench", "--gap", "10", "--width", "10", "--steps", "200", "--repeats", "1",
+               "--warmup", "0.5", "--json"])
+    assert rc == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert set(rec["grain_steps_per_s"]) == {"verlet", "gear3"}
+    assert rec["threads"] == 1 and rec["steps"] == 200 and rec["n_grains"] > 50
+    assert all(v > 0 for v in rec["grain_steps_per_s"].values())
+
+
+def test_entry_point_runs():
+    r = subprocess.run([sys.executable, "-m", "ngf.cli", "dem", "planar", "--V", "0", "--out", "x.nc"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "V = 0.0" in r.stderr and "Traceback" not in r.stderr
