@@ -13,28 +13,33 @@ import math
 import numpy as np
 
 from ngf.errors import ParameterError, check_number
-from ngf.continuum.fluidity import (NGFSolution, STATUS_MESSAGES, check_common, check_rheology,
-                                    solve_on_grid)
+from ngf.continuum.fluidity import NGFSolution, check_common, check_rheology, solve_on_grid
 
 __all__ = ["solve_annular", "solve_annular_profile", "solve_annular_velocity", "default_points",
-           "H_OVER_XI", "H_MAX", "N_MAX"]
+           "source_width", "H_OVER_XI", "H_OVER_W", "H_MAX", "N_MAX"]
 
 #: default grid spacing as a fraction of the smallest cooperativity length
-H_OVER_XI = 0.01
+H_OVER_XI = 0.015
+#: default grid spacing as a fraction of the width of the flowing (mu > mu_s) layer
+H_OVER_W = 0.06
 #: largest default grid spacing [d]
-H_MAX = 0.05
+H_MAX = 0.1
 #: most grid points the default grid will use (beyond it: status 1)
 N_MAX = 200_001
 
 
-def default_points(L, A, d, dmu_max, *, h_over_xi=H_OVER_XI, h_max=H_MAX, n_max=N_MAX):
+def default_points(L, A, d, dmu_max, w_src=None, *, h_over_xi=H_OVER_XI, h_over_w=H_OVER_W,
+                   h_max=H_MAX, n_max=N_MAX):
     """Number of nodes of the default uniform grid over a gap ``L`` [d].
 
-    The spacing is ``h = min(h_max d, h_over_xi * xi_min)`` with the smallest
-    cooperativity length ``xi_min = A d / sqrt(dmu_max)`` (``dmu_max`` the
-    largest ``|mu - mu_s|`` in the gap), so that the relative discretisation
-    error of ``g`` stays below 1e-4 wherever ``I > 1e-6`` (measured, see
-    ``docs/continuum.md``).
+    The spacing is ``h = min(h_max d, h_over_xi * xi_min, h_over_w * w_src)``
+    with the smallest cooperativity length ``xi_min = A d / sqrt(dmu_max)``
+    (``dmu_max`` the largest ``|mu - mu_s|`` in the gap) and ``w_src`` the width
+    of the region where ``mu > mu_s`` (the fluidity source).  The constants
+    were measured over Table 2 materials, ``R = 25..100``, ``A`` from 0.1 to 3
+    times the published value, ``mu_wall - mu_s`` from 0.005 to 0.8, both
+    boundary conditions: the largest relative error of ``g`` where
+    ``I > 1e-6`` was 6.5e-5 (target 1e-4; see ``docs/continuum.md``).
 
     Returns
     -------
@@ -46,10 +51,30 @@ def default_points(L, A, d, dmu_max, *, h_over_xi=H_OVER_XI, h_max=H_MAX, n_max=
     h = h_max * d
     if dmu_max > 0:
         h = min(h, h_over_xi * A * d / math.sqrt(dmu_max))
+    if w_src is not None and w_src > 0:
+        h = min(h, h_over_w * w_src)
     n = int(math.ceil(L / h)) + 1
     if n > n_max:
         return int(n_max), False
     return max(n, 3), True
+
+
+def _annulus_scales(R, Ro, mu_wall, mu_s):
+    """(largest |mu - mu_s|, width of the layer with mu > mu_s) for mu = mu_wall (R/r)^2."""
+    dmu_max = max(abs(mu_wall - mu_s), abs(mu_s - mu_wall * (R / Ro) ** 2))
+    if mu_wall <= mu_s:
+        w = 0.0
+    elif mu_s <= 0:
+        w = Ro - R
+    else:
+        w = min(R * math.sqrt(mu_wall / mu_s), Ro) - R
+    return dmu_max, w
+
+
+def source_width(r, mu, mu_s, samples=4001):
+    """Total length [d] of ``{r : mu(r) > mu_s}`` for a profile (linear interpolation)."""
+    x = np.linspace(r[0], r[-1], samples)
+    return float(np.mean(np.interp(x, r, mu) > mu_s) * (r[-1] - r[0]))
 
 
 def _check_geometry(R, Ro):
@@ -124,8 +149,8 @@ def _solve(R, Ro, mu_wall, rheology, A, bc, d, P, m, n):
     mu_s = rheology.mu_s
     hint = 0
     if n is None:
-        dmu_max = max(abs(mu_wall - mu_s), abs(mu_s - mu_wall * (R / Ro) ** 2))
-        n, ok = default_points(Ro - R, A, d, dmu_max)
+        dmu_max, w = _annulus_scales(R, Ro, mu_wall, mu_s)
+        n, ok = default_points(Ro - R, A, d, dmu_max, w)
         hint = 0 if ok else 1
     r = np.linspace(R, Ro, n)
     mu = mu_wall * (R / r) ** 2
@@ -181,7 +206,8 @@ def solve_annular_profile(r, mu, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.
     n = _check_n(n)
     hint = 0
     if n is None:
-        n, ok = default_points(r[-1] - r[0], A, d, float(np.max(np.abs(mu - rheology.mu_s))))
+        n, ok = default_points(r[-1] - r[0], A, d, float(np.max(np.abs(mu - rheology.mu_s))),
+                               source_width(r, mu, rheology.mu_s))
         hint = 0 if ok else 1
     h = np.diff(r)
     if n == r.size and np.allclose(h, h[0], rtol=1e-12, atol=0):
@@ -261,12 +287,28 @@ def solve_annular_velocity(R, Ro, V, rheology, A, bc="dirichlet", d=1.0, P=1.0, 
                            V, nfev[0])
         hi = min(hi + step, mu_max)
 
-    def f(muw):
+    def f(muw, nn):
         return wall_speed(muw, nn).V - V
 
+    def find(lo, hi, nn):
+        return brentq(f, lo, hi, args=(nn,), xtol=1e-15, rtol=4 * np.finfo(float).eps,
+                      maxiter=200, full_output=True, disp=False)
+
     try:
-        root, res = brentq(f, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200,
-                           full_output=True, disp=False)
+        root, res = find(lo, hi, nn)
+        if n is None:
+            # the layer mu > mu_s is thinner at the root than at the bracket end:
+            # refine the grid if the root needs it, and polish the root on it
+            nn2 = max(nn, _solve_grid_n(R, Ro, root, mu_s, A, d))
+            if nn2 > nn:
+                nn = nn2
+                a, b = root * (1 - 1e-3), min(root * (1 + 1e-3), hi)
+                a = max(a, mu_s)
+                while f(a, nn) > 0 and a > mu_s:
+                    a = max(mu_s, root - 4 * (root - a))
+                while f(b, nn) < 0:
+                    b = b + 4 * (b - root)
+                root, res = find(a, b, nn)
     except ValueError as exc:  # no sign change (should not happen)
         return _failed(sol, f"root bracket lost: {exc}", V, nfev[0])
     sol = wall_speed(root, nn)
@@ -279,13 +321,10 @@ def solve_annular_velocity(R, Ro, V, rheology, A, bc="dirichlet", d=1.0, P=1.0, 
 
 
 def _solve_grid_n(R, Ro, mu_wall, mu_s, A, d):
-    dmu_max = max(abs(mu_wall - mu_s), abs(mu_s - mu_wall * (R / Ro) ** 2))
-    return default_points(Ro - R, A, d, dmu_max)[0]
+    return default_points(Ro - R, A, d, *_annulus_scales(R, Ro, mu_wall, mu_s))[0]
 
 
 def _failed(sol, message, V, nfev):
     info = dict(sol.info, V_target=V, nfev=nfev)
     return NGFSolution(2, message, info, **{k: getattr(sol, k) for k in NGFSolution._arrays})
 
-
-STATUS_MESSAGES.setdefault(2, "root-find for the inner-wall speed failed")

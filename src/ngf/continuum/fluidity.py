@@ -23,12 +23,14 @@ Discretisation (vertex-centred finite volumes, flux form)
     control volume between the face midpoints ``x_{i-1/2}, x_{i+1/2}`` (a half
     cell at a wall).  Integrating over it,
 
-    ``a_{i+1/2}(g_{i+1} - g_i) - a_{i-1/2}(g_i - g_{i-1}) - V_i k_i (g_i - g_loc,i) = 0``
+    ``a_{i+1/2}(g_{i+1} - g_i) - a_{i-1/2}(g_i - g_{i-1}) - int_CV w k (g - g_loc) dx = 0``
 
-    with face conductances ``a_{i+1/2} = w(x_{i+1/2}) / (x_{i+1} - x_i)`` and
-    volumes ``V_i = int w dx`` over the control volume (exact).  Multiplied by
-    -1 this is a symmetric positive-definite tridiagonal system (diagonally
-    dominant since ``k >= 0``), solved by LAPACK ``dptsv`` in O(n).
+    with face conductances ``a_{i+1/2} = w(x_{i+1/2}) / h``; the reaction
+    integral over the control volume uses the quadratic interpolant of
+    ``w k (g - g_loc)`` (weights ``h (1, 22, 1)/24``; on a wall
+    half-cell: ``h (8, 5, -1)/24``), see :func:`assemble`.  The system is
+    tridiagonal (the Neumann wall rows are folded into tridiagonal form) and
+    diagonally dominant; LAPACK ``dgtsv`` solves it in O(n).
     ``bc="dirichlet"``: ``g = g_loc`` at the wall nodes (eliminated);
     ``bc="neumann"``: zero flux through the wall face of the half cell
     (``g' = 0``).  Both are second order on a uniform grid (measured: see
@@ -50,6 +52,7 @@ STATUS_MESSAGES = {
        "accuracy not guaranteed",
     -1: "the linear system is singular (zero fluidity source and Neumann walls)",
     -2: "non-finite values in the solution",
+    2: "root-find for the inner-wall speed failed",
 }
 
 
@@ -81,12 +84,13 @@ class NGFSolution:
         shear the velocity along the flow, ``v = 0`` at the bottom wall
         (``gdot = dv/dy``).
     status : int
-        0 solved; 1 solved on a grid coarser than the accuracy target;
-        -1 singular system; -2 non-finite result.
+        0 solved; 1 solved on a grid coarser than the accuracy target
+        (``n`` capped); 2 the inner-wall speed root-find failed (the arrays
+        are the last solve); -1 singular system; -2 non-finite result.
     message : str
         Explanation of ``status``.
     success : bool
-        ``status >= 0``.
+        ``status`` is 0 or 1.
     info : dict
         Inputs and grid: ``geometry, bc, A, d, P, m, n, h`` and, for the
         annulus, ``R, Ro, mu_wall``.
@@ -101,7 +105,7 @@ class NGFSolution:
             setattr(self, name, a)
         self.status = int(status)
         self.message = str(message)
-        self.success = self.status >= 0
+        self.success = self.status in (0, 1)
         self.info = dict(info)
 
     @property
@@ -152,46 +156,110 @@ def local_fluidity(mu, rheology, P, m):
     return gl
 
 
-def _geometry_weights(x, geometry):
-    """Face conductances a (n-1,), control volumes V (n,)."""
-    xf = 0.5 * (x[1:] + x[:-1])
-    dx = np.diff(x)
-    edges = np.concatenate(([x[0]], xf, [x[-1]]))
-    if geometry == "annular":
-        a = xf / dx
-        V = 0.5 * (edges[1:] ** 2 - edges[:-1] ** 2)
-    else:
-        a = 1.0 / dx
-        V = np.diff(edges)
-    return a, V
-
-
-def source_integrals(x, S, geometry):
-    """Control-volume integrals ``int w S dx`` of a source known at the nodes.
-
-    Fourth-order on a uniform grid: interior volumes use
-    ``h (F_{i-1} + 22 F_i + F_{i+1}) / 24`` and the wall half-cells the
-    integral of the quadratic through the three nearest nodes,
-    ``h (8 F_0 + 5 F_1 - F_2) / 24``, with ``F = w S``.  These are exact for a
-    uniform source in planar geometry, so uniform mu still gives g = g_loc to
-    rounding, and they remove the leading error of a source concentrated in a
-    thin layer at the wall.
-    """
+def _conductances(x, geometry):
+    """Face conductances ``a_{i+1/2} = w(x_{i+1/2}) / h`` (n-1,), the metric w at the nodes, h."""
     h = (x[-1] - x[0]) / (x.size - 1)
-    F = S * x if geometry == "annular" else S.astype(float, copy=True)
-    out = np.empty_like(F)
-    if x.size == 3:  # Simpson over the two half-cells
-        out[0] = h * (8 * F[0] + 5 * F[1] - F[2]) / 24
-        out[2] = h * (8 * F[2] + 5 * F[1] - F[0]) / 24
-        out[1] = h * (F[0] + 22 * F[1] + F[2]) / 24
-        return out
-    out[1:-1] = h * (F[:-2] + 22.0 * F[1:-1] + F[2:]) / 24.0
-    out[0] = h * (8.0 * F[0] + 5.0 * F[1] - F[2]) / 24.0
-    out[-1] = h * (8.0 * F[-1] + 5.0 * F[-2] - F[-3]) / 24.0
-    return out
+    if geometry == "annular":
+        return 0.5 * (x[1:] + x[:-1]) / h, x, h
+    return np.full(x.size - 1, 1.0 / h), np.ones_like(x), h
 
 
-def solve_fluidity(x, k, g_loc, geometry="annular", bc="dirichlet"):
+def assemble(x, k, g_loc, geometry="annular", bc="dirichlet", wall_values=None, wall_slopes=None):
+    """Banded system ``M g = b`` of the discrete equation (``M`` = -operator).
+
+    Returns ``(ab, rhs)`` with ``ab`` in the (2, 2)-banded layout of
+    :func:`scipy.linalg.solve_banded` (``ab[2 + i - j, j] = M[i, j]``), over
+    the unknown nodes: all nodes for ``bc="neumann"``, the interior ones for
+    ``"dirichlet"`` (wall values moved to ``rhs``).  Only the Neumann wall rows
+    use the outer diagonals.
+
+    The reaction ``F = w k (g - g_loc)`` is integrated over each control volume
+    with the quadratic interpolant: ``h (F_{i-1} + 22 F_i + F_{i+1}) / 24`` over
+    a full cell, ``h (8 F_0 + 5 F_1 - F_2) / 24`` over a wall half-cell.  The
+    same weights act on ``g`` and on ``g_loc``, so ``g = g_loc`` solves the
+    discrete equations exactly whenever ``g_loc`` is uniform (planar), and is
+    recovered node by node as ``A -> 0`` (the reaction dominates).
+
+    ``wall_values`` (Dirichlet) and ``wall_slopes`` (Neumann) are the
+    prescribed ``g`` or ``dg/dx`` at ``(x[0], x[-1])``; defaults ``g_loc`` at the
+    walls and ``(0, 0)``.
+    """
+    a, w, h = _conductances(x, geometry)
+    wk = w * k
+    q = wk * g_loc
+    n = x.size
+    ab = np.zeros((5, n))
+    rhs = np.empty(n)
+    c = h / 24.0
+    # interior rows i = 1..n-2
+    ab[2, 1:-1] = a[:-1] + a[1:] + 22.0 * c * wk[1:-1]   # M[i, i]
+    ab[1, 2:] = -a[1:] + c * wk[2:]                       # M[i, i+1] at column i+1
+    ab[3, :-2] = -a[:-1] + c * wk[:-2]                    # M[i, i-1] at column i-1
+    rhs[1:-1] = c * (q[:-2] + 22.0 * q[1:-1] + q[2:])
+    if bc == "neumann":
+        ab[2, 0] = a[0] + 8.0 * c * wk[0]
+        ab[1, 1] = -a[0] + 5.0 * c * wk[1]
+        ab[0, 2] = -c * wk[2]
+        rhs[0] = c * (8.0 * q[0] + 5.0 * q[1] - q[2])
+        ab[2, -1] = a[-1] + 8.0 * c * wk[-1]
+        ab[3, -2] = -a[-1] + 5.0 * c * wk[-2]
+        ab[4, -3] = -c * wk[-3]
+        rhs[-1] = c * (8.0 * q[-1] + 5.0 * q[-2] - q[-3])
+        if wall_slopes is not None:  # wall flux w g' enters the half-cell balance
+            rhs[0] -= w[0] * wall_slopes[0]
+            rhs[-1] += w[-1] * wall_slopes[1]
+        return ab, rhs
+    # dirichlet: wall values eliminated
+    g0, g1 = (g_loc[0], g_loc[-1]) if wall_values is None else wall_values
+    rhs[1] -= ab[3, 0] * g0
+    rhs[-2] -= ab[1, -1] * g1
+    return ab[:, 1:-1], rhs[1:-1]
+
+
+def _solve_banded(ab, rhs):
+    """Solve the (2, 2)-banded system from :func:`assemble`; LAPACK info code."""
+    n = rhs.size
+    if n == 1:
+        return (rhs / ab[2] if ab[2, 0] != 0 else np.full(1, np.nan)), int(ab[2, 0] == 0)
+    if n >= 4 and (ab[0, 2] != 0 or ab[4, -3] != 0):
+        # Neumann wall rows reach one node further; fold them into tridiagonal
+        # form with the neighbouring row when that is well conditioned.
+        f0 = ab[0, 2] / ab[1, 2] if ab[1, 2] != 0 else np.inf
+        f1 = ab[4, -3] / ab[3, -3] if ab[3, -3] != 0 else np.inf
+        if abs(f0) <= 0.5 and abs(f1) <= 0.5:
+            ab = ab.copy()
+            rhs = rhs.copy()
+            # row 0 -= f0 * row 1
+            ab[2, 0] -= f0 * ab[3, 0]
+            ab[1, 1] -= f0 * ab[2, 1]
+            rhs[0] -= f0 * rhs[1]
+            ab[0, 2] = 0.0
+            # row n-1 -= f1 * row n-2
+            ab[2, -1] -= f1 * ab[1, -1]
+            ab[3, -2] -= f1 * ab[2, -2]
+            rhs[-1] -= f1 * rhs[-2]
+            ab[4, -3] = 0.0
+        else:
+            from scipy.linalg import LinAlgError, solve_banded
+            try:
+                return solve_banded((2, 2), ab, rhs, check_finite=False), 0
+            except (LinAlgError, ValueError):
+                return np.full(n, np.nan), 1
+    elif n < 4 and (ab[0, 2:].any() or ab[4, :-2].any()):
+        M = np.zeros((n, n))
+        for i in range(n):
+            for j in range(max(0, i - 2), min(n, i + 3)):
+                M[i, j] = ab[2 + i - j, j]
+        try:
+            return np.linalg.solve(M, rhs), 0
+        except np.linalg.LinAlgError:
+            return np.full(n, np.nan), 1
+    _, _, _, g, info = lapack.dgtsv(ab[3, :-1], ab[2], ab[1, 1:], rhs)
+    return g, info
+
+
+def solve_fluidity(x, k, g_loc, geometry="annular", bc="dirichlet", *, wall_values=None,
+                   wall_slopes=None):
     """Solve ``(1/w)(w g')' - k g = -k g_loc`` on the nodes ``x``.
 
     Parameters
@@ -207,6 +275,11 @@ def solve_fluidity(x, k, g_loc, geometry="annular", bc="dirichlet"):
         Metric ``w = x`` or ``w = 1``.
     bc : {"dirichlet", "neumann"}
         ``g = g_loc`` or ``g' = 0`` at both walls.
+    wall_values : (float, float), optional
+        Dirichlet only: ``g`` at ``(x[0], x[-1])`` instead of ``g_loc`` there.
+    wall_slopes : (float, float), optional
+        Neumann only: ``dg/dx`` at ``(x[0], x[-1])`` instead of 0.  (These two
+        generalisations serve the verification against exact solutions.)
 
     Returns
     -------
@@ -216,27 +289,16 @@ def solve_fluidity(x, k, g_loc, geometry="annular", bc="dirichlet"):
         0, or -1 (singular system) / -2 (non-finite result).
     """
     n = x.size
-    a, V = _geometry_weights(x, geometry)
-    Vk = V * k
-    # -(operator): diagonal a_{i-1/2} + a_{i+1/2} + V_i k_i, off-diagonal -a
-    diag = Vk.copy()
-    diag[:-1] += a
-    diag[1:] += a
-    rhs = source_integrals(x, k * g_loc, geometry)
+    if bc == "neumann" and not np.any(k > 0):  # pure-Neumann Laplacian: g fixed up to a constant
+        return np.full(n, np.nan), -1
+    ab, rhs = assemble(x, k, g_loc, geometry, bc, wall_values, wall_slopes)
     if bc == "dirichlet":
         g = np.empty(n)
-        g[0], g[-1] = g_loc[0], g_loc[-1]
-        D = diag[1:-1].copy()
-        E = -a[1:-1]
-        B = rhs[1:-1].copy()
-        B[0] += a[0] * g_loc[0]
-        B[-1] += a[-1] * g_loc[-1]
-        if D.size == 0:
-            return g, 0
-        _, _, sol, info = lapack.dptsv(D, E, B)
+        g[0], g[-1] = (g_loc[0], g_loc[-1]) if wall_values is None else wall_values
+        sol, info = _solve_banded(ab, rhs)
         g[1:-1] = sol
     else:
-        _, _, g, info = lapack.dptsv(diag, -a, rhs)
+        g, info = _solve_banded(ab, rhs)
     if info != 0:
         return np.full(n, np.nan), -1
     if not np.all(np.isfinite(g)):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ngf.errors import ParameterError, check_number
-from ngf.continuum.annular import default_points
+from ngf.continuum.annular import default_points, source_width
 from ngf.continuum.fluidity import check_common, check_rheology, solve_on_grid
 
 __all__ = ["solve_planar"]
@@ -54,7 +54,8 @@ def solve_planar(H, mu, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None
     if n is None:
         y0 = np.linspace(0.0, H, 101)
         mu0 = np.broadcast_to(mu(y0) if callable(mu) else mu, y0.shape)
-        n, ok = default_points(H, A, d, float(np.max(np.abs(mu0 - rheology.mu_s))))
+        n, ok = default_points(H, A, d, float(np.max(np.abs(mu0 - rheology.mu_s))),
+                               source_width(y0, mu0, rheology.mu_s))
         hint = 0 if ok else 1
     y = np.linspace(0.0, H, n)
     if arr is not None:
