@@ -1,4 +1,4 @@
-"""``ngf dem planar``: one DEM run of a shear cell, written to one NetCDF file."""
+"""``ngf dem planar|annular``: one DEM run of a shear cell, written to one NetCDF file."""
 from __future__ import annotations
 
 from ngf.commands.common import add_material_args, add_run_args, check_out, emit, material_from
@@ -15,7 +15,55 @@ def register(sub):
     add_material_args(pl)
     add_run_args(pl)
     pl.set_defaults(func=run_planar)
+    an = cells.add_parser("annular", help="annular shear cell (SPEC §4, Table 1)")
+    an.add_argument("--R", type=float, default=25.0, help="inner wall radius [d] (Table 1: 25, 50, 100)")
+    an.add_argument("--sector", type=float, default=None,
+                    help="sector Θ/2π (default: Table 1's for R = 25, 50, 100)")
+    an.add_argument("--V", type=float, default=2.5, help="tangential speed of the inner wall (default 2.5)")
+    an.add_argument("--Ro-factor", type=float, default=3.0, help="initial R_o / R (default 3)")
+    add_material_args(an)
+    add_run_args(an)
+    an.set_defaults(func=run_annular)
     p.set_defaults(func=lambda a: p.print_help() or 2)
+
+
+def _finite(v):
+    import math
+
+    return v if isinstance(v, (int, str)) or (v is not None and math.isfinite(v)) else None
+
+
+def _list(a):
+    return [_finite(float(x)) for x in a]
+
+
+def run_annular(args):
+    from ngf.dem import AnnularCell, run
+    from ngf.dem.run import Simulation
+    from ngf.io import write_dataset
+    from ngf.measure import radial_profiles
+
+    mat = material_from(args)
+    cell = AnnularCell(R=args.R, sector=args.sector, V=args.V, Ro_factor=args.Ro_factor,
+                       travel_steady=args.travel_steady, travel_average=args.travel_average,
+                       n_snapshots=args.n_snapshots, n_blocks=args.n_blocks)
+    out = check_out(args.out)
+    sim = Simulation(cell, mat, seed=args.seed, integrator=args.integrator,
+                     dt_fraction=args.dt_fraction, skin=args.skin)
+    ds = run(cell, mat, sim=sim, progress=not args.quiet)
+    write_dataset(ds, out)
+    pr = radial_profiles(ds)
+    rec = {"S_w": pr["S_w"], "S_w_err": _finite(pr["S_w_err"]), "mu_wall": pr["mu_wall"],
+           "R": cell.R, "sector": cell.sector, "Ro": pr["Ro_mean"], "P_outer": pr["P_outer"],
+           "n_grains": ds.attrs["n_grains"], "steps": ds.attrs["steps"],
+           "grain_steps_per_s": ds.attrs["grain_steps_per_s"], "wall_time_s": ds.attrs["wall_time_s"],
+           "out": str(out)}
+    for k in ("r", "v_theta", "mu", "I", "P", "phi"):
+        rec[k] = _list(pr[k])
+    line = (f"S_w = {rec['S_w']:.4f} ± {pr['S_w_err']:.4f} (mu_wall = {rec['mu_wall']:.4f}), R = {cell.R:g}, "
+            f"R_o = {rec['Ro']:.2f}, P(R_o) = {rec['P_outer']:.3f}; {rec['n_grains']} grains, {rec['steps']} steps, "
+            f"{rec['grain_steps_per_s']:.3g} grain-steps/s -> {out}")
+    emit(args, line, rec)
 
 
 def run_planar(args):

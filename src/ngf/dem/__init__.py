@@ -1,6 +1,7 @@
 """The discrete-element engine for 2D frictional disks.
 
-Public names: :class:`PlanarCell`, :func:`run`, :class:`Simulation`.
+Public names: :class:`PlanarCell`, :class:`AnnularCell`, :func:`run`, :class:`Simulation`.
 """
+from ngf.dem.cells.annular import TABLE1, AnnularCell  # noqa: F401
 from ngf.dem.cells.planar import PlanarCell  # noqa: F401
 from ngf.dem.run import Simulation, run, schedule  # noqa: F401

@@ -12,23 +12,23 @@ import numpy as np
 
 from ngf import __version__
 from ngf.dem.walls import W_F1X, W_F1Y, W_F2X, W_F2Y, W_VY, W_X, W_Y
-from ngf.measure.profiles import grain_stress, strip_profiles
+from ngf.measure.profiles import grain_stress, radial_sums, strip_profiles
 
 
 class PlanarSampler:
     """Chord-weighted profiles across the gap, summed per block."""
 
-    def __init__(self, sim, n_blocks, per_block):
+    def __init__(self, sim, n_blocks, n_snapshots):
         self.sim = sim
         self.n_blocks = n_blocks
-        self.per_block = per_block
+        self.n_snapshots = n_snapshots
         self.count = 0
         self.yg = None
         self.sums = None
         self.wall_y = np.zeros(n_blocks)
         self.nsnap = np.zeros(n_blocks)
 
-    def snapshot(self):
+    def snapshot(self, loads=None):
         sim = self.sim
         st, nl = sim.st, sim.nl
         if self.yg is None:
@@ -36,11 +36,11 @@ class PlanarSampler:
             top = 1.25 * sim.W[W_Y] + 2.0
             self.yg = np.arange(0.0, top + h, h)
             self.sums = np.zeros((self.n_blocks, 7, self.yg.size))
-        b = min(self.count // self.per_block, self.n_blocks - 1)
+        b = self.count * self.n_blocks // self.n_snapshots   # blocks as even as possible
         sig = grain_stress(st.x, st.y, st.rad, st.rad_final, nl.start, nl.nbr, nl.img, nl.fn,
                            nl.ft, sim.p)
-        self.sums[b] += strip_profiles(self.yg, st.n_flow, st.y, st.rad_final, st.vx, st.vy,
-                                       sig, sim.cell.width)
+        self.sums[b] += strip_profiles(self.yg, st.n_flow, st.y, st.rad_final, st.vx, st.vy, st.w,
+                                       sig, sim.cell.width, True)
         self.wall_y[b] += sim.W[W_Y]
         self.nsnap[b] += 1
         self.count += 1
@@ -62,46 +62,111 @@ class PlanarSampler:
         }, {"y": ("y", self.yg, {"units": "d", "long_name": "height above the bottom wall centres"})}
 
 
+class AnnularSampler:
+    """ψ-weighted radial profiles (Appendix, Eq. 7 and 9), summed per block,
+    and the inner-wall torque per block."""
+
+    def __init__(self, sim, n_blocks, n_snapshots):
+        self.sim = sim
+        self.n_blocks = n_blocks
+        self.n_snapshots = n_snapshots
+        self.count = 0
+        self.rg = None
+        self.sums = None
+        self.Ro = np.zeros(n_blocks)
+        self.torque = np.zeros(n_blocks)
+        self.radial_load = np.zeros(n_blocks)
+        self.nsnap = np.zeros(n_blocks)
+
+    def snapshot(self, loads):
+        sim = self.sim
+        st, nl, cell = sim.st, sim.nl, sim.cell
+        if self.rg is None:
+            h = cell.dr
+            self.rg = np.arange(cell.R, 1.1 * sim.W[W_Y] + 2.0 + h, h)
+            self.sums = np.zeros((self.n_blocks, 7, self.rg.size))
+        b = self.count * self.n_blocks // self.n_snapshots   # blocks as even as possible
+        sig = grain_stress(st.x, st.y, st.rad, st.rad_final, nl.start, nl.nbr, nl.img, nl.fn,
+                           nl.ft, sim.p)
+        self.sums[b] += radial_sums(self.rg, st.n_flow, st.x, st.y, st.rad_final, st.vx, st.vy,
+                                    st.w, sig, cell.theta, True)
+        self.Ro[b] += sim.W[W_Y]
+        self.torque[b] += loads["T1"]
+        self.radial_load[b] += loads["P2"]
+        self.nsnap[b] += 1
+        self.count += 1
+
+    def variables(self):
+        n = self.nsnap[:, None]
+        s = self.sums
+        with np.errstate(invalid="ignore", divide="ignore"):
+            vt = np.where(s[:, 2] > 0, s[:, 1] / np.where(s[:, 2] > 0, s[:, 2], 1), np.nan)
+        dims = ("block", "r")
+        nb_ = self.nsnap
+        return {
+            "phi": (dims, s[:, 0] / n, {"long_name": "packing fraction"}),
+            "v_theta": (dims, vt, {"long_name": "orthoradial velocity (Eq. 7)", "units": "d sqrt(P_w/m)"}),
+            "sigma_rr": (dims, s[:, 3] / n, {"long_name": "contact stress rr (Eq. 9, compression > 0)", "units": "P_w"}),
+            "sigma_tt": (dims, s[:, 4] / n, {"long_name": "contact stress θθ", "units": "P_w"}),
+            "sigma_rt": (dims, s[:, 5] / n, {"long_name": "contact stress rθ (symmetric part)", "units": "P_w"}),
+            "block_Ro": (("block",), self.Ro / nb_, {"long_name": "mean outer-wall radius", "units": "d"}),
+            "block_torque": (("block",), self.torque / nb_, {"long_name": "torque of the grains on the inner wall about the axis", "units": "P_w d²"}),
+            "block_radial_load": (("block",), self.radial_load / nb_, {"long_name": "outward radial load on the outer wall", "units": "P_w d"}),
+            "block_snapshots": (("block",), nb_.astype(np.int64), {}),
+        }, {"r": ("r", self.rg, {"units": "d", "long_name": "distance from the axis"})}
+
+
+LOAD_NAMES = ("F1X", "F1Y", "F2X", "F2Y", "T1", "T2", "P2")
+
+
 class RunRecorder:
     def __init__(self, sim, sch):
         self.sim = sim
         self.sch = sch
         cell = sim.cell
-        per_block = int(np.ceil(cell.n_snapshots / cell.n_blocks))
-        self.sampler = PlanarSampler(sim, cell.n_blocks, per_block)
+        cls = AnnularSampler if cell.kind == "annular" else PlanarSampler
+        self.sampler = cls(sim, cell.n_blocks, cell.n_snapshots)
         self.series = []
 
     def record(self):
         sim = self.sim
         loads, nc = sim.take_loads()
         W = sim.W
-        self.series.append([sim.step * sim.dt, W[W_X], W[W_Y], W[W_VY],
-                            loads[W_F2X - W_F1X], loads[W_F2Y - W_F1X],
-                            loads[W_F1X - W_F1X], loads[W_F1Y - W_F1X], nc])
+        self.series.append([sim.step * sim.dt, W[W_X], W[W_Y], W[W_VY], *loads, nc])
 
     def snapshot(self):
-        self.sampler.snapshot()
+        last = self.series[-1]
+        self.sampler.snapshot(dict(zip(LOAD_NAMES, last[4:11])))
 
     def dataset(self, wall_time=float("nan")):
         import xarray as xr
 
-        from ngf.measure.bulk import planar_bulk
-
         sim = self.sim
         st = sim.st
-        ser = np.array(self.series) if self.series else np.zeros((0, 9))
+        cell = sim.cell
+        ser = np.array(self.series) if self.series else np.zeros((0, 12))
         rec = ("record",)
-        data_vars = {
-            "t": (rec, ser[:, 0], {"units": "sqrt(m/P_w)", "long_name": "time at the end of the record interval"}),
-            "wall_x": (rec, ser[:, 1], {"units": "d", "long_name": "top-wall travel"}),
-            "wall_y": (rec, ser[:, 2], {"units": "d", "long_name": "top-wall centre height"}),
-            "wall_vy": (rec, ser[:, 3], {"units": "d sqrt(P_w/m)"}),
-            "wall_shear_force": (rec, ser[:, 4], {"units": "P_w d", "long_name": "x load on the top wall, interval mean"}),
-            "wall_normal_force": (rec, ser[:, 5], {"units": "P_w d", "long_name": "y load on the top wall, interval mean"}),
-            "bottom_shear_force": (rec, ser[:, 6], {"units": "P_w d"}),
-            "bottom_normal_force": (rec, ser[:, 7], {"units": "P_w d"}),
-            "contacts": (rec, ser[:, 8], {"long_name": "touching pairs, interval mean"}),
-        }
+        col = dict(zip(("t", "WX", "WY", "WVY", *LOAD_NAMES, "nc"), ser.T))
+        data_vars = {"t": (rec, col["t"], {"units": "sqrt(m/P_w)", "long_name": "time at the end of the record interval"}),
+                     "contacts": (rec, col["nc"], {"long_name": "touching pairs, interval mean"})}
+        if cell.kind == "annular":
+            data_vars.update({
+                "wall_angle": (rec, col["WX"], {"units": "rad", "long_name": "inner-wall turn angle"}),
+                "Ro": (rec, col["WY"], {"units": "d", "long_name": "outer-wall radius"}),
+                "Ro_rate": (rec, col["WVY"], {"units": "d sqrt(P_w/m)"}),
+                "inner_torque": (rec, col["T1"], {"units": "P_w d²", "long_name": "torque on the inner wall, interval mean"}),
+                "outer_pressure": (rec, col["P2"] / (col["WY"] * cell.theta), {"units": "P_w", "long_name": "radial load on the outer wall per arc length, interval mean"}),
+            })
+        else:
+            data_vars.update({
+                "wall_x": (rec, col["WX"], {"units": "d", "long_name": "top-wall travel"}),
+                "wall_y": (rec, col["WY"], {"units": "d", "long_name": "top-wall centre height"}),
+                "wall_vy": (rec, col["WVY"], {"units": "d sqrt(P_w/m)"}),
+                "wall_shear_force": (rec, col["F2X"], {"units": "P_w d", "long_name": "x load on the top wall, interval mean"}),
+                "wall_normal_force": (rec, col["F2Y"], {"units": "P_w d", "long_name": "y load on the top wall, interval mean"}),
+                "bottom_shear_force": (rec, col["F1X"], {"units": "P_w d"}),
+                "bottom_normal_force": (rec, col["F1Y"], {"units": "P_w d"}),
+            })
         prof, coords = self.sampler.variables()
         data_vars.update(prof)
         g = ("grain",)
@@ -109,7 +174,7 @@ class RunRecorder:
             "final_x": (g, st.x.copy()), "final_y": (g, st.y.copy()),
             "final_vx": (g, st.vx.copy()), "final_vy": (g, st.vy.copy()),
             "final_omega": (g, st.w.copy()), "final_radius": (g, st.rad_final.copy()),
-            "final_body": (g, st.body.astype(np.int8), {"long_name": "0 flowing, 1 bottom wall, 2 top wall"}),
+            "final_body": (g, st.body.astype(np.int8), {"long_name": "0 flowing, 1 wall 1 (bottom/inner), 2 wall 2 (top/outer)"}),
         })
         attrs = run_attrs(sim)
         n_steps = sim.step
@@ -118,14 +183,22 @@ class RunRecorder:
                       "grain_steps_per_s": float(st.n_flow * n_steps / wall_time) if wall_time > 0 else float("nan"),
                       "neighbor_rebuilds": int(sim.nl.builds)})
         ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
-        bulk = planar_bulk(ds)
-        for k in ("mu", "I", "P", "tau", "gamma_dot", "phi"):
-            ds[f"bulk_{k}"] = ((), bulk[k])
-            ds[f"bulk_{k}_err"] = ((), bulk[k + "_err"])
         win = ds["t"].values > sch_t0(self.sch, sim.dt)
-        if win.any():
-            ds["wall_mu"] = ((), float(abs(ds["wall_shear_force"].values[win].mean())
-                                       / ds["wall_normal_force"].values[win].mean()))
+        if cell.kind == "annular":
+            from ngf.measure.radial import annular_summary
+
+            for k, v in annular_summary(ds).items():
+                ds[k] = ((), v)
+        else:
+            from ngf.measure.bulk import planar_bulk
+
+            bulk = planar_bulk(ds)
+            for k in ("mu", "I", "P", "tau", "gamma_dot", "phi"):
+                ds[f"bulk_{k}"] = ((), bulk[k])
+                ds[f"bulk_{k}_err"] = ((), bulk[k + "_err"])
+            if win.any():
+                ds["wall_mu"] = ((), float(abs(ds["wall_shear_force"].values[win].mean())
+                                           / ds["wall_normal_force"].values[win].mean()))
         return ds
 
 

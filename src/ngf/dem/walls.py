@@ -10,8 +10,16 @@ force evaluation.  Wall parameters ``wp`` (indices ``WP_*``) are constants.
 
 Planar cell: wall 1 = bottom (fixed), wall 2 = top, moving at ``V_w`` along x
 and at ``(P_meas − P_w) d / g_p`` along y, ``P_meas = F_y(top) / L``.
+
+Annular cell: wall 1 = inner wall (centres on radius R), turning rigidly at
+Ω = V_w / R (its grains carry spin Ω, so every contact point moves with the
+body); wall 2 = outer wall (centres on radius R_o), not turning, moving
+radially at ``(P(R_o) − P_w) d / g_p`` with ``P(R_o)`` the outward radial load
+on its grains divided by the arc ``R_o Θ``; its grains keep their angles.
 """
 from __future__ import annotations
+
+import math
 
 import numba as nb
 
@@ -61,6 +69,32 @@ def move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt):
             vx[i] = 0.0
             vy[i] = 0.0
             w[i] = 0.0
+    else:
+        om = wp[WP_VW] / wp[WP_R]
+        W[W_VX] = om
+        W[W_X] += om * dt
+        c = math.cos(om * dt)
+        sn = math.sin(om * dt)
+        for i in range(ranges[0], ranges[1]):
+            xi = x[i]
+            yi = y[i]
+            x[i] = c * xi - sn * yi
+            y[i] = sn * xi + c * yi
+            vx[i] = -om * y[i]
+            vy[i] = om * x[i]
+            w[i] = om
+        ro = W[W_Y]
+        vr = (W[W_P2] / (ro * wp[WP_L]) - wp[WP_PW]) * wp[WP_D] / wp[WP_GP]
+        ro_new = ro + vr * dt
+        W[W_VY] = vr
+        W[W_Y] = ro_new
+        f = ro_new / ro
+        for i in range(ranges[1], ranges[2]):
+            x[i] *= f
+            y[i] *= f
+            vx[i] = vr * x[i] / ro_new
+            vy[i] = vr * y[i] / ro_new
+            w[i] = 0.0
 
 
 @nb.njit(cache=True)
@@ -81,6 +115,8 @@ def wall_loads(geom, x, y, fx, fy, ranges, W):
         f2x += fx[i]
         f2y += fy[i]
         t2 += x[i] * fy[i] - y[i] * fx[i]
+        if geom != GEOM_PLANAR:
+            p2 += (x[i] * fx[i] + y[i] * fy[i]) / math.sqrt(x[i] * x[i] + y[i] * y[i])
     W[W_F1X] = f1x
     W[W_F1Y] = f1y
     W[W_F2X] = f2x

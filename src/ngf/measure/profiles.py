@@ -14,6 +14,20 @@ cell the weight of disk i at height y is its chord ``c_i(y) = 2 sqrt(r_i² −
     σ_αβ(y)  = Σ_i c_i(y) σ^i_αβ / L                 (Eq. 9, planar)
 
 so that ∫ σ_αβ(y) dy · L = Σ_i A^i σ^i_αβ = Σ_contacts F ⊗ (branch vector).
+
+In the annular cell the weight is the angle ψ_i(r) that the circle of radius r
+subtends inside disk i, ``cos(ψ_i/2) = (r² + r_i² − R_i²)/(2 r_i r)`` (R_i the
+grain radius, r_i the distance of its centre), and (Eq. 7, Eq. 9)::
+
+    φ(r)     = Σ_i ψ_i / Θ
+    v_θ(r)   = Σ_i ∫_{θ_i−ψ_i/2}^{θ_i+ψ_i/2} u_i(r, φ)·e_θ(φ) dφ / Σ_i ψ_i
+    σ_αβ(r)  = (1/Θ) Σ_i ∫ e_α(φ)·σ^i·e_β(φ) dφ
+
+with the angular integrals done in closed form.  The velocity ``u_i`` on the
+arc is by default the grain's rigid-body field ``v_i + ω_i ẑ × (x − x_i)``
+(``velocity_field="rigid"``): a rigidly rotating packing then gives
+v_θ = ω r exactly.  ``velocity_field="centre"`` uses the centre velocity v_i
+as the paper's Eq. 7 is written.  The planar profiles use the same choice.
 """
 from __future__ import annotations
 
@@ -73,7 +87,7 @@ def grain_stress(x, y, rad_contact, rad_area, start, nbr, img, fn, ft, p):
 
 
 @nb.njit(cache=True)
-def strip_profiles(yg, nf, y, rad, vx, vy, sig, length):
+def strip_profiles(yg, nf, y, rad, vx, vy, w, sig, length, rigid):
     """Chord-weighted profiles on the grid ``yg`` (uniform spacing) over grains 0..nf-1.
 
     Returns an array (7, len(yg)): Σc/L (packing fraction), Σc v_x, Σc v_y, Σc
@@ -99,7 +113,8 @@ def strip_profiles(yg, nf, y, rad, vx, vy, sig, length):
                 continue
             c = 2.0 * math.sqrt(c2)
             out[0, k] += c / length
-            out[1, k] += c * vx[i]
+            # rigid-body field along the chord: u_x = v_x − ω (y − y_i)
+            out[1, k] += c * (vx[i] - w[i] * dy) if rigid else c * vx[i]
             out[2, k] += c * vy[i]
             out[3, k] += c
             out[4, k] += c * sig[i, 0] / length
@@ -111,17 +126,80 @@ def strip_profiles(yg, nf, y, rad, vx, vy, sig, length):
 def moving_average(f, h, width=1.0, axis=-1):
     """Central moving average of width ``width`` on a uniform grid of spacing ``h``.
 
-    Near the ends the window is truncated to the points available.
+    Near the ends the window is truncated to the points available; NaN values
+    (no grain there) are left out of the windows, and a window with no valid
+    value gives NaN.
     """
     k = max(1, int(round(width / h)))
     if k % 2 == 0:
         k += 1
     f = np.moveaxis(np.asarray(f, float), axis, -1)
+    valid = np.isfinite(f)
     pad = k // 2
-    c = np.cumsum(np.pad(f, [(0, 0)] * (f.ndim - 1) + [(1, 0)]), axis=-1)
+    padw = [(0, 0)] * (f.ndim - 1) + [(1, 0)]
+    c = np.cumsum(np.pad(np.where(valid, f, 0.0), padw), axis=-1)
+    cn = np.cumsum(np.pad(valid.astype(float), padw), axis=-1)
     n = f.shape[-1]
     idx = np.arange(n)
     lo = np.clip(idx - pad, 0, n)
     hi = np.clip(idx + pad + 1, 0, n)
-    out = (c[..., hi] - c[..., lo]) / (hi - lo)
+    cnt = cn[..., hi] - cn[..., lo]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(cnt > 0, (c[..., hi] - c[..., lo]) / np.where(cnt > 0, cnt, 1), np.nan)
     return np.moveaxis(out, -1, axis)
+
+
+@nb.njit(cache=True)
+def radial_sums(rg, nf, x, y, rad, vx, vy, w, sig, theta, rigid):
+    """ψ-weighted sums on the radial grid ``rg`` (uniform) over grains 0..nf-1.
+
+    Returns (7, len(rg)): Σψ/Θ, Σ∫u·e_θ dφ, Σψ, σ_rr, σ_θθ, σ_rθ (each Σ∫…dφ/Θ),
+    and Σψ·1 again for counts; velocity profile = row1/row2.
+    """
+    m = rg.shape[0]
+    h = rg[1] - rg[0]
+    out = np.zeros((7, m))
+    for i in range(nf):
+        ri = math.sqrt(x[i] * x[i] + y[i] * y[i])
+        th = math.atan2(y[i], x[i])
+        Ri = rad[i]
+        vth = -vx[i] * math.sin(th) + vy[i] * math.cos(th)
+        sxx = sig[i, 0]
+        sxy = 0.5 * (sig[i, 1] + sig[i, 2])
+        syy = sig[i, 3]
+        c2t = math.cos(2 * th)
+        s2t = math.sin(2 * th)
+        lo = int(math.ceil((ri - Ri - rg[0]) / h))
+        hi = int(math.floor((ri + Ri - rg[0]) / h))
+        if lo < 0:
+            lo = 0
+        if hi > m - 1:
+            hi = m - 1
+        for k in range(lo, hi + 1):
+            r = rg[k]
+            if r <= 0.0:
+                continue
+            cs = (r * r + ri * ri - Ri * Ri) / (2.0 * ri * r)
+            if cs >= 1.0:
+                continue
+            if cs <= -1.0:
+                psi = 2.0 * math.pi
+            else:
+                psi = 2.0 * math.acos(cs)
+            sh = math.sin(0.5 * psi)
+            sp = math.sin(psi)
+            # ∫ v_i·e_θ dφ = 2 sin(ψ/2) v_θ,i ;  spin part ∫ ω (r − r_i cos(φ−θ_i)) dφ
+            vint = 2.0 * sh * vth
+            if rigid:
+                vint += w[i] * (r * psi - 2.0 * ri * sh)
+            cc = 0.5 * psi + 0.5 * c2t * sp        # ∫ cos²φ
+            ss = 0.5 * psi - 0.5 * c2t * sp        # ∫ sin²φ
+            sc = 0.5 * s2t * sp                     # ∫ sin φ cos φ
+            out[0, k] += psi / theta
+            out[1, k] += vint
+            out[2, k] += psi
+            out[3, k] += (sxx * cc + 2.0 * sxy * sc + syy * ss) / theta
+            out[4, k] += (sxx * ss - 2.0 * sxy * sc + syy * cc) / theta
+            out[5, k] += ((syy - sxx) * sc + sxy * (cc - ss)) / theta
+            out[6, k] += 1.0
+    return out
