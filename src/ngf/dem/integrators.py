@@ -73,6 +73,9 @@ def advance(integ, nsteps, start_at_forces,
     gy = p[P_GY]
     dt2 = 0.5 * dt * dt
     dt3 = dt * dt * dt / 6.0
+    c0 = G0 * dt2          # corrector coefficients in units of Δa
+    c1 = G1 * hdt
+    c3 = G3 * 3.0 / dt
     done = 0
     resume = start_at_forces
     for _ in range(nsteps):
@@ -86,14 +89,20 @@ def advance(integ, nsteps, start_at_forces,
                     y[i] += dt * vy[i]
             else:
                 for i in range(nf):
-                    x[i] += dt * vx[i] + dt2 * ax[i] + dt3 * bx[i]
-                    y[i] += dt * vy[i] + dt2 * ay[i] + dt3 * by[i]
-                    vx[i] += dt * ax[i] + dt2 * bx[i]
-                    vy[i] += dt * ay[i] + dt2 * by[i]
-                    w[i] += dt * aw[i] + dt2 * bw[i]
-                    ax[i] += dt * bx[i]
-                    ay[i] += dt * by[i]
-                    aw[i] += dt * bw[i]
+                    axi = ax[i]
+                    ayi = ay[i]
+                    awi = aw[i]
+                    bxi = bx[i]
+                    byi = by[i]
+                    bwi = bw[i]
+                    x[i] += dt * vx[i] + dt2 * axi + dt3 * bxi
+                    y[i] += dt * vy[i] + dt2 * ayi + dt3 * byi
+                    vx[i] += dt * axi + dt2 * bxi
+                    vy[i] += dt * ayi + dt2 * byi
+                    w[i] += dt * awi + dt2 * bwi
+                    ax[i] = axi + dt * bxi
+                    ay[i] = ayi + dt * byi
+                    aw[i] = awi + dt * bwi
             move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt)
             if _over_skin(x, y, xref, yref, lim2):
                 return done, REBUILD
@@ -115,17 +124,17 @@ def advance(integ, nsteps, start_at_forces,
                 dax = fx[i] * inv_m[i] + gx - ax[i]
                 day = fy[i] * inv_m[i] + gy - ay[i]
                 daw = tq[i] * inv_i[i] - aw[i]
-                x[i] += G0 * dax * dt2
-                y[i] += G0 * day * dt2
-                vx[i] += G1 * dax * hdt
-                vy[i] += G1 * day * hdt
-                w[i] += G1 * daw * hdt
+                x[i] += c0 * dax
+                y[i] += c0 * day
+                vx[i] += c1 * dax
+                vy[i] += c1 * day
+                w[i] += c1 * daw
                 ax[i] += G2 * dax
                 ay[i] += G2 * day
                 aw[i] += G2 * daw
-                bx[i] += G3 * dax * 3.0 / dt
-                by[i] += G3 * day * 3.0 / dt
-                bw[i] += G3 * daw * 3.0 / dt
+                bx[i] += c3 * dax
+                by[i] += c3 * day
+                bw[i] += c3 * daw
         acc[0] += 1.0
         for k in range(N_ACC_LOADS):
             acc[1 + k] += W[W_F1X + k]
