@@ -1,0 +1,358 @@
+"""Calibration of the nonlocal amplitude A against annular profiles (SPEC section 8).
+
+For a trial ``A`` the NGF equation is solved in every annulus with its own
+measured inner-wall stress ratio ``mu_wall = S_w/P_w`` (torque-balance stress
+``mu(r) = mu_wall (R/r)^2``, :func:`ngf.continuum.solve_annular`).  Each
+solution is a curve ``I_NGF(mu)`` (``mu`` decreases monotonically with ``r``).
+The DEM points ``(mu_k, I_k)`` whose ``I_k`` lies in ``I_range`` (all
+geometries together) are compared with that curve at equal ``mu``:
+
+.. math::
+
+    J(A) = \\frac{\\sum_k w_k \\,[\\ln I_k - \\ln I_{NGF}(\\mu_k; A)]^2}{\\sum_k w_k}
+
+(``w_k = 1`` by default: the mean squared difference of ``ln I``; with
+``weighted=True`` and ``I_err`` given, ``w_k = (I_k/I_err,k)^2``).
+``I_NGF(mu_k)`` is the linear interpolation of ``ln I`` in ``mu`` between
+solver nodes.  Points whose ``mu_k`` lies outside the annulus' NGF range
+``[mu_wall (R/Ro)^2, mu_wall]`` are left out (this does not depend on A).
+
+Minimisation: ``J`` is evaluated on a logarithmic scan of ``A`` over
+``A_bounds``; the best scan point and its neighbours bracket a bounded Brent
+minimisation in ``ln A`` (:func:`scipy.optimize.minimize_scalar`).  A minimum
+at the edge of the scan is reported (``status = 2``), not extrapolated.
+
+Interval: bootstrap over the DEM block averages.  With per-block arrays
+``mu_blocks`` and ``I_blocks`` (shape ``(n_blocks, n_r)``) each replicate
+resamples the blocks of every profile with replacement, averages them, and
+refits; without blocks it resamples the selected points.  The interval is
+``A -/+ t s`` from the spread ``s`` of the replicate fits with a small-sample
+(Student t, ``n_blocks - 1`` degrees of freedom) correction, or optionally the
+percentile interval (see :func:`fit_A`).  The random stream is
+``numpy.random.default_rng(seed)``: same inputs and seed, same result.
+
+Note that ``ln`` of a block mean is biased low by about ``var(ln I)/(2
+n_blocks)``; with 8 blocks of 15 % scatter that is 0.0014 in ``ln I``, well
+inside the interval.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ngf.errors import ParameterError, check_choice, check_number
+from ngf.continuum import solve_annular
+from ngf.continuum.annular import _annulus_scales, default_points
+from ngf.continuum.fluidity import BCS, check_rheology
+
+__all__ = ["fit_A", "CalibrationResult", "objective"]
+
+_LOG_FLOOR = -700.0  # ln of the smallest I considered (NGF I = 0 maps here)
+
+
+class CalibrationResult:
+    """Outcome of :func:`fit_A`.
+
+    Attributes
+    ----------
+    A : float
+        Best nonlocal amplitude [-].
+    interval : tuple of float
+        ``(low, high)`` bootstrap interval at confidence ``level`` (NaN if
+        ``n_boot = 0`` or no replicate succeeded).
+    objective : float
+        ``J(A)``, mean squared difference of ``ln I`` at the optimum.
+    status : int
+        0 converged; 2 minimum at the edge of ``A_bounds``; 3 no usable
+        points; 4 the minimiser did not converge.
+    message : str
+        Explanation of ``status`` (and of failed bootstrap replicates).
+    success : bool
+        ``status == 0``.
+    n_points : int
+        DEM points used (all profiles).
+    n_points_per_profile : list of int
+    scan_A, scan_objective : ndarray
+        The coarse scan.
+    bootstrap : ndarray
+        ``A`` of each successful bootstrap replicate.
+    level : float
+    """
+
+    def __init__(self, **kw):
+        for k, v in kw.items():
+            setattr(self, k, v)
+        self.success = self.status == 0
+
+    @property
+    def rms_log_I(self):
+        """Root-mean-square ``ln I`` misfit at the optimum."""
+        return math.sqrt(self.objective) if np.isfinite(self.objective) else math.nan
+
+    def __repr__(self):
+        lo, hi = self.interval
+        return (f"CalibrationResult(A={self.A:.4g}, interval=({lo:.4g}, {hi:.4g}), "
+                f"objective={self.objective:.4g}, n_points={self.n_points}, status={self.status})")
+
+
+class _Profile:
+    """One annulus: geometry, its NGF curve cache, and its DEM data."""
+
+    def __init__(self, idx, p, rheology, bc, d, P, m, n):
+        try:
+            R, Ro, mu_wall = p["R"], p["Ro"], p["mu_wall"]
+            r, mu, I = (np.asarray(p[k], dtype=float) for k in ("r", "mu", "I"))
+        except KeyError as exc:
+            raise ParameterError(f"profiles[{idx}]: missing key {exc.args[0]!r}; "
+                                 "expected R, Ro, mu_wall, r, mu, I") from None
+        except TypeError:
+            raise ParameterError(f"profiles[{idx}] = {type(p).__name__}: expected a mapping") from None
+        self.R = check_number(f"profiles[{idx}].R", R, 0.0, None, lo_open=True)
+        self.Ro = check_number(f"profiles[{idx}].Ro", Ro, self.R, None, lo_open=True)
+        self.mu_wall = check_number(f"profiles[{idx}].mu_wall", mu_wall, 0.0, None, lo_open=True)
+        if not (r.ndim == 1 and r.shape == mu.shape == I.shape):
+            raise ParameterError(f"profiles[{idx}]: r, mu, I shapes {r.shape}, {mu.shape}, {I.shape}; "
+                                 "expected equal 1-D arrays")
+        self.mu, self.I = mu, I
+        self.I_err = None
+        if p.get("I_err") is not None:
+            self.I_err = np.broadcast_to(np.asarray(p["I_err"], dtype=float), I.shape)
+        self.blocks = None
+        if p.get("mu_blocks") is not None or p.get("I_blocks") is not None:
+            mb = np.asarray(p.get("mu_blocks"), dtype=float)
+            ib = np.asarray(p.get("I_blocks"), dtype=float)
+            if not (mb.ndim == 2 and mb.shape == ib.shape and mb.shape[1] == r.size and mb.shape[0] >= 2):
+                raise ParameterError(f"profiles[{idx}]: mu_blocks, I_blocks shapes {mb.shape}, {ib.shape}; "
+                                     f"expected equal (n_blocks >= 2, {r.size})")
+            self.blocks = (mb, ib)
+        self.idx = idx
+        self.args = (rheology, bc, d, P, m)
+        self.n_fixed = n
+        self.mu_lo = self.mu_wall * (self.R / self.Ro) ** 2
+        self._cache = {}
+
+    def grid_n(self, A):
+        if self.n_fixed is not None:
+            return self.n_fixed
+        rheology, _, d, _, _ = self.args
+        return default_points(self.Ro - self.R, A, d,
+                              *_annulus_scales(self.R, self.Ro, self.mu_wall, rheology.mu_s))[0]
+
+    def curve(self, A, n=None, keep=False):
+        """(mu ascending, ln I) of the NGF solution at A (cached when keep)."""
+        key = (A, n)
+        if key in self._cache:
+            return self._cache[key]
+        rheology, bc, d, P, m = self.args
+        sol = solve_annular(self.R, self.Ro, self.mu_wall, rheology, A, bc=bc, d=d, P=P, m=m,
+                            n=self.grid_n(A) if n is None else n)
+        if not sol.success:
+            out = None
+        else:
+            with np.errstate(divide="ignore"):
+                lnI = np.log(np.where(sol.I > 0, sol.I, 0.0))
+            out = (sol.mu[::-1].copy(), np.maximum(lnI, _LOG_FLOOR)[::-1].copy())
+        if keep:
+            self._cache[key] = out
+        return out
+
+    def select(self, mu, I, I_range, weighted, I_err=None):
+        """Points used: finite, I in I_range, mu inside the NGF range; their weights."""
+        ok = np.isfinite(mu) & np.isfinite(I) & (I >= I_range[0]) & (I <= I_range[1])
+        ok &= (mu >= self.mu_lo) & (mu <= self.mu_wall)
+        w = np.ones(int(ok.sum()))
+        if weighted and I_err is not None:
+            e = I_err[ok]
+            good = np.isfinite(e) & (e > 0)
+            w = np.where(good, (I[ok] / np.where(good, e, 1.0)) ** 2, 0.0)
+        return mu[ok], np.log(I[ok]), w
+
+
+def _sq_misfit(curve, mu, lnI):
+    if curve is None:
+        return None
+    x, y = curve
+    return (lnI - np.interp(mu, x, y)) ** 2
+
+
+def objective(A, profiles_data, n_grid=None, keep=False):
+    """J(A) for prepared data: list of (profile, mu, ln I, w)."""
+    num = 0.0
+    den = 0.0
+    for prof, mu, lnI, w in profiles_data:
+        if mu.size == 0:
+            continue
+        sq = _sq_misfit(prof.curve(A, None if n_grid is None else n_grid[prof.idx], keep=keep), mu, lnI)
+        if sq is None:
+            return math.inf
+        num += float(np.dot(w, sq))
+        den += float(w.sum())
+    return num / den if den > 0 else math.nan
+
+
+def _minimise(data, scan_A, scan_keep, xatol):
+    """Scan + bracketed Brent in ln A.  Returns (A, J, status, message, scan_J)."""
+    from scipy.optimize import minimize_scalar
+
+    scan_J = np.array([objective(a, data, keep=scan_keep) for a in scan_A])
+    if not np.any(np.isfinite(scan_J)):
+        return math.nan, math.nan, 3, "objective not finite anywhere on the scan", scan_J
+    j = int(np.nanargmin(np.where(np.isfinite(scan_J), scan_J, np.nan)))
+    if j == 0 or j == scan_A.size - 1:
+        return (float(scan_A[j]), float(scan_J[j]), 2,
+                f"minimum at the edge of A_bounds (A = {scan_A[j]:.4g}); widen A_bounds", scan_J)
+    lo, hi = scan_A[j - 1], scan_A[j + 1]
+    # one fixed grid per profile inside the bracket (the finest one, at its low end),
+    # so that the objective is smooth in A during the refinement
+    n_grid = {prof.idx: prof.grid_n(lo) for prof, *_ in data}
+    res = minimize_scalar(lambda t: objective(math.exp(t), data, n_grid), method="bounded",
+                          bounds=(math.log(lo), math.log(hi)), options={"xatol": xatol})
+    A = math.exp(res.x)
+    status, message = (0, "converged") if res.success else (4, f"minimiser: {res.message}")
+    return A, float(res.fun), status, message, scan_J
+
+
+def _interval(A, boots, level, method, n_units):
+    """Bootstrap interval: t (default) or percentile; (nan, nan) without replicates."""
+    if boots.size < 2:
+        return (math.nan, math.nan)
+    if method == "percentile":
+        q = 100 * np.array([(1 - level) / 2, (1 + level) / 2])
+        lo, hi = np.percentile(boots, q)
+        return (float(lo), float(hi))
+    from scipy.stats import t as student_t
+
+    # resampling n units with replacement gives a variance (n-1)/n of the true one,
+    # and n units carry n - 1 degrees of freedom
+    se = float(np.std(boots, ddof=1)) * math.sqrt(n_units / (n_units - 1))
+    half = float(student_t.ppf((1 + level) / 2, n_units - 1)) * se
+    return (A - half, A + half)
+
+
+def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=(0.05, 5.0),
+          n_scan=25, n_boot=200, level=0.95, seed=0, weighted=False, d=1.0, P=1.0, m=1.0, n=None,
+          xatol=1e-5, interval_method="t"):
+    """Fit the nonlocal amplitude A to DEM annular profiles (see module notes).
+
+    Parameters
+    ----------
+    rheology : LocalRheology
+        The local law fitted on planar shear.
+    profiles : sequence of mapping
+        One per annulus, with ``R``, ``Ro`` [d] and ``mu_wall`` (= S_w/P_w)
+        and 1-D arrays ``r`` [d], ``mu`` [-], ``I`` [-] of equal length;
+        optional ``I_err`` [-] (used with ``weighted=True``) and per-block
+        arrays ``mu_blocks``, ``I_blocks`` of shape ``(n_blocks, len(r))`` for
+        the bootstrap.
+    I_range : (float, float), optional
+        DEM points with ``I_range[0] <= I <= I_range[1]`` are compared.
+    bc : {"dirichlet", "neumann"}, optional
+        Fluidity boundary condition of the NGF solves.
+    A_bounds : (float, float), optional
+        Search range for A, ``0 < low < high``.
+    n_scan : int, optional
+        Points of the logarithmic coarse scan (>= 3).
+    n_boot : int, optional
+        Bootstrap replicates (0: no interval).
+    level : float, optional
+        Confidence level of the interval, in (0, 1).
+    seed : int, optional
+        Seed of the bootstrap resampling.
+    weighted : bool, optional
+        Weight points by ``(I/I_err)^2`` (needs ``I_err``).
+    d, P, m : float, optional
+        Grain diameter, pressure, grain mass (units of the solves).
+    n : int, optional
+        Fixed solver grid for every solve (default: converged default grids).
+    xatol : float, optional
+        Tolerance on ``ln A`` of the bounded minimisation.
+    interval_method : {"t", "percentile"}, optional
+        ``"t"`` (default): ``A -/+ t_{n-1} s_boot sqrt(n/(n-1))`` with ``s_boot``
+        the standard deviation of the replicate fits and ``n`` the number of
+        resampled units (blocks; the fewest over the profiles).  This corrects
+        the known under-coverage of the bootstrap with few blocks (8 in the
+        paper's protocol: the plain percentile interval covers about 89 %
+        instead of 95 %).  ``"percentile"``: the central ``level`` range of the
+        replicate fits.
+
+    Returns
+    -------
+    CalibrationResult
+        ``.A``, ``.interval``, ``.objective``, ``.status``, ``.message``,
+        ``.success``, ``.n_points`` and diagnostics.  Numerical trouble is
+        reported in ``status``; invalid input raises ``ParameterError``.
+    """
+    check_rheology(rheology)
+    bc = check_choice("bc", bc, BCS)
+    try:
+        I_lo, I_hi = (float(v) for v in I_range)
+    except (TypeError, ValueError):
+        raise ParameterError(f"I_range = {I_range!r}: expected two numbers (low, high)") from None
+    I_lo = check_number("I_range[0]", I_lo, 0.0, None, lo_open=True)
+    I_hi = check_number("I_range[1]", I_hi, I_lo, None, lo_open=True)
+    try:
+        A_lo, A_hi = (float(v) for v in A_bounds)
+    except (TypeError, ValueError):
+        raise ParameterError(f"A_bounds = {A_bounds!r}: expected two numbers (low, high)") from None
+    A_lo = check_number("A_bounds[0]", A_lo, 0.0, None, lo_open=True)
+    A_hi = check_number("A_bounds[1]", A_hi, A_lo, None, lo_open=True)
+    n_scan = check_number("n_scan", n_scan, 3, None, integer=True)
+    n_boot = check_number("n_boot", n_boot, 0, None, integer=True)
+    level = check_number("level", level, 0.0, 1.0, lo_open=True, hi_open=True)
+    interval_method = check_choice("interval_method", interval_method, ("t", "percentile"))
+    seed = check_number("seed", seed, 0, None, integer=True)
+    check_number("d", d, 0.0, None, lo_open=True)
+    check_number("P", P, 0.0, None, lo_open=True)
+    check_number("m", m, 0.0, None, lo_open=True)
+    if n is not None:
+        n = check_number("n", n, 3, None, integer=True)
+    if isinstance(profiles, dict) or not hasattr(profiles, "__len__") or len(profiles) == 0:
+        raise ParameterError("profiles: expected a non-empty sequence of profile mappings")
+    profs = [_Profile(i, p, rheology, bc, d, P, m, n) for i, p in enumerate(profiles)]
+    rng_I = (I_lo, I_hi)
+
+    data = [(pr, *pr.select(pr.mu, pr.I, rng_I, weighted, pr.I_err)) for pr in profs]
+    counts = [int(t[1].size) for t in data]
+    scan_A = np.geomspace(A_lo, A_hi, n_scan)
+    if sum(counts) == 0:
+        return CalibrationResult(A=math.nan, interval=(math.nan, math.nan), objective=math.nan,
+                                 status=3, message=f"no DEM points with I in {rng_I} inside the NGF mu range",
+                                 n_points=0, n_points_per_profile=counts, scan_A=scan_A,
+                                 scan_objective=np.full(n_scan, np.nan), bootstrap=np.array([]),
+                                 level=level, n_boot=n_boot)
+    A, J, status, message, scan_J = _minimise(data, scan_A, True, xatol)
+
+    boots = []
+    n_fail = 0
+    if n_boot > 0 and status in (0, 2):
+        rng = np.random.default_rng(seed)
+        for _ in range(n_boot):
+            rep = []
+            for pr, mu_sel, _, _ in data:
+                if pr.blocks is not None:
+                    mb, ib = pr.blocks
+                    k = rng.integers(0, mb.shape[0], mb.shape[0])
+                    rep.append((pr, *pr.select(mb[k].mean(axis=0), ib[k].mean(axis=0), rng_I, False)))
+                else:
+                    mu_all, lnI_all, w_all = pr.select(pr.mu, pr.I, rng_I, weighted, pr.I_err)
+                    k = rng.integers(0, mu_all.size, mu_all.size) if mu_all.size else np.array([], int)
+                    rep.append((pr, mu_all[k], lnI_all[k], w_all[k]))
+            if sum(t[1].size for t in rep) == 0:
+                n_fail += 1
+                continue
+            Ab, _, st, _, _ = _minimise(rep, scan_A, True, max(xatol, 1e-4))
+            if st == 0:
+                boots.append(Ab)
+            else:
+                n_fail += 1
+    boots = np.array(boots)
+    interval = _interval(A, boots, level, interval_method,
+                         min(pr.blocks[0].shape[0] if pr.blocks is not None else max(c, 2)
+                             for pr, c in zip(profs, counts) if c > 0))
+    if n_fail:
+        message += f"; {n_fail} of {n_boot} bootstrap replicates failed (edge of A_bounds or no points)"
+    return CalibrationResult(A=float(A), interval=interval, objective=float(J), status=status,
+                             message=message, n_points=int(sum(counts)), n_points_per_profile=counts,
+                             scan_A=scan_A, scan_objective=scan_J, bootstrap=boots, level=level,
+                             n_boot=n_boot)
