@@ -25,17 +25,19 @@ def mu_loc(I):
 
 
 def one(args):
-    V, gap, width, seed, out = args
+    V, gap, width, seed, out, t_min = args
     import ngf
     from ngf.dem import PlanarCell, run
     from ngf.io import write_dataset
 
-    cell = PlanarCell(V=V, gap=gap, width=width)
+    # the paper's transient is a wall travel of 100; at high V that is a short time, in which
+    # the pressure-controlled wall (speed (P - P_w) d/g_p) cannot relax: give it t_min at least
+    cell = PlanarCell(V=V, gap=gap, width=width, travel_steady=max(100.0, V * t_min))
     ds = run(cell, ngf.Material(mu_surf=0.4), seed=seed)
     path = os.path.join(out, f"planar_V{V:g}.nc")
     write_dataset(ds, path)
     v = lambda k: float(ds[k].values)  # noqa: E731
-    return {"V": V, "mu": v("bulk_mu"), "mu_err": v("bulk_mu_err"), "I": v("bulk_I"),
+    return {"V": V, "travel_steady": cell.travel_steady, "mu": v("bulk_mu"), "mu_err": v("bulk_mu_err"), "I": v("bulk_I"),
             "I_err": v("bulk_I_err"), "P": v("bulk_P"), "phi": v("bulk_phi"),
             "n_grains": ds.attrs["n_grains"], "steps": ds.attrs["steps"],
             "wall_time_s": ds.attrs["wall_time_s"], "grain_steps_per_s": ds.attrs["grain_steps_per_s"],
@@ -45,25 +47,28 @@ def one(args):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="validation/planar_mu_I")
-    ap.add_argument("--V", type=float, nargs="+", default=[0.25, 2.5, 7.5])
+    ap.add_argument("--V", type=float, nargs="+", default=[0.25, 2.5, 5.0, 7.5])
+    ap.add_argument("--t-min", type=float, default=80.0,
+                    help="shortest transient in time units (default 80; 0 = the paper's travel 100)")
     ap.add_argument("--gap", type=float, default=50.0)
     ap.add_argument("--width", type=float, default=25.0)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
-    jobs = [(V, a.gap, a.width, a.seed, a.out) for V in sorted(a.V)]
+    jobs = [(V, a.gap, a.width, a.seed, a.out, a.t_min) for V in sorted(a.V, reverse=True)]
     with ProcessPoolExecutor(a.workers) as ex:
-        rows = list(ex.map(one, jobs))
+        rows = sorted(ex.map(one, jobs), key=lambda r: r["V"])
     for r in rows:
         r["mu_loc_paper"] = mu_loc(r["I"])
         r["difference"] = r["mu"] - r["mu_loc_paper"]
     with open(os.path.join(a.out, "summary.json"), "w") as f:
-        json.dump({"gap": a.gap, "width": a.width, "seed": a.seed, "mu_surf": 0.4, "runs": rows}, f, indent=2)
-    lines = ["| V | I | μ (DEM) | μ_loc (paper) | difference | grains | steps | wall time [s] |",
-             "|---|---|---|---|---|---|---|---|"]
+        json.dump({"gap": a.gap, "width": a.width, "seed": a.seed, "mu_surf": 0.4, "t_min": a.t_min,
+                   "runs": rows}, f, indent=2)
+    lines = ["| V | transient travel | I | μ (DEM) | μ_loc (paper) | difference | grains | steps | wall time [s] |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['V']:g} | {r['I']:.4f} ± {r['I_err']:.4f} | {r['mu']:.4f} ± {r['mu_err']:.4f} | "
+        lines.append(f"| {r['V']:g} | {r['travel_steady']:g} | {r['I']:.4f} ± {r['I_err']:.4f} | {r['mu']:.4f} ± {r['mu_err']:.4f} | "
                      f"{r['mu_loc_paper']:.4f} | {r['difference']:+.4f} | {r['n_grains']} | {r['steps']} | "
                      f"{r['wall_time_s']:.0f} |")
     with open(os.path.join(a.out, "summary.md"), "w") as f:
