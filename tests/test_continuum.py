@@ -276,3 +276,13 @@ def test_bad_rheology_and_profiles():
         solve_annular_profile([25, 26, 30], [0.4, np.nan, 0.2], loc, 0.8)
     with pytest.raises(ParameterError, match="V"):
         solve_annular_velocity(25, 75, -1.0, loc, 0.8)
+
+
+def test_continuum_never_imports_dem():
+    import subprocess
+    import sys
+
+    code = ("import sys, ngf.continuum, ngf.calibrate, ngf.rheology, ngf.published; "
+            "print(any(m == 'ngf.dem' or m.startswith('ngf.dem.') for m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
