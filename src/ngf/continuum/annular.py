@@ -134,8 +134,10 @@ def solve_annular(R, Ro, mu_wall, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1
     >>> from ngf.rheology import LocalRheology
     >>> loc = LocalRheology(mu_s=0.265, mu0=0.27, b=1.45, C=0.025)
     >>> sol = solve_annular(R=25.0, Ro=75.0, mu_wall=0.40, rheology=loc, A=0.80)
-    >>> sol.success, sol.r[0], sol.r[-1]
+    >>> sol.success, float(sol.r[0]), float(sol.r[-1])
     (True, 25.0, 75.0)
+    >>> bool(sol.v[0] > 0 and sol.v[-1] == 0)
+    True
     """
     R, Ro = _check_geometry(R, Ro)
     mu_wall = check_number("mu_wall", mu_wall, 0.0, None, lo_open=True)
