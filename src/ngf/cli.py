@@ -18,6 +18,8 @@ COMMAND_MODULES = [
     "ngf.commands.dem",
     "ngf.commands.bench",
     "ngf.commands.predict",
+    "ngf.commands.reproduce",
+    "ngf.commands.fit",
 ]
 
 

@@ -64,8 +64,9 @@ def radial_profiles(ds, smooth=None):
     nb = vt.shape[0]
     for k, f in fields.items():
         f = f[:, keep]
-        out[k] = f.mean(axis=0)
-        out[k + "_err"] = f.std(axis=0, ddof=1) / np.sqrt(nb) if nb > 1 else np.full(f.shape[1], np.nan)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out[k] = f.mean(axis=0)
+            out[k + "_err"] = f.std(axis=0, ddof=1) / np.sqrt(nb) if nb > 1 else np.full(f.shape[1], np.nan)
         if k in ("mu", "I", "P", "v_theta", "sigma_rt"):
             out[k + "_blocks"] = f
     out.update(annular_summary(ds))

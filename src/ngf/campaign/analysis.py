@@ -1,0 +1,158 @@
+"""From the runs of a campaign to the continuum constants (paper §3).
+
+For each material: the planar bulk points (μ, I) give the local law (Eq. 5)
+with parameter errors (and the linear law for comparison); each annular run
+gives smoothed radial profiles, S_w and a fit of Eq. 6, μ(r) = K/r²; the
+annular profiles together calibrate A (:func:`ngf.calibrate.fit_A`) with a
+bootstrap interval over the blocks.  Everything is computed from the cached
+run files, so ``ngf report`` can redo it without simulating.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+from ngf.campaign.cache import load_verified, run_path
+
+
+def _clean(x):
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def planar_point(ds):
+    v = lambda k: float(ds[k].values)  # noqa: E731
+    return {"V": float(ds.attrs["cell_V"]), "I": v("bulk_I"), "I_err": v("bulk_I_err"),
+            "mu": v("bulk_mu"), "mu_err": v("bulk_mu_err"), "P": v("bulk_P"), "phi": v("bulk_phi"),
+            "gamma_dot": v("bulk_gamma_dot"), "n_grains": int(ds.attrs["n_grains"])}
+
+
+def fit_local(points):
+    """Eq. 5 (and the linear law) on planar points; never raises on a bad fit."""
+    from ngf.rheology import LinearRheology, LocalRheology
+
+    I = np.array([p["I"] for p in points])
+    mu = np.array([p["mu"] for p in points])
+    err = np.array([p["mu_err"] for p in points])
+    ok = np.isfinite(I) & np.isfinite(mu) & (I > 0)
+    sigma = np.where(np.isfinite(err) & (err > 0), err, np.nan)
+    if np.all(np.isfinite(sigma[ok])):
+        sig = sigma[ok]
+    else:
+        sig = None
+    out = {"n_points": int(ok.sum())}
+    if ok.sum() < 4:
+        out.update(status="failed", message=f"{int(ok.sum())} usable planar points; Eq. 5 needs 4")
+        return None, out
+    from ngf.errors import ParameterError
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            loc = LocalRheology.fit(I[ok], mu[ok], sigma=sig)
+        except ParameterError as exc:
+            out.update(status="failed", message=f"Eq. 5 fit: {exc}")
+            return None, out
+        try:
+            lin = LinearRheology.fit(I[ok], mu[ok], sigma=sig)
+        except ParameterError as exc:
+            lin = None
+            out["linear_message"] = str(exc)
+    out.update({k: float(getattr(loc, k)) for k in ("mu_s", "mu0", "b", "C")})
+    out["stderr"] = dict(loc.stderr or {})
+    info = getattr(loc, "fit_info", {}) or {}
+    out["status"] = "ok" if info.get("success", True) else "failed"
+    out["message"] = str(info.get("message", ""))
+    out["warnings"] = [str(w.message) for w in caught]
+    out["linear"] = None if lin is None else {"mu_s": float(lin.mu_s), "b": float(lin.b),
+                                              "stderr": dict(lin.stderr or {})}
+    return loc, out
+
+
+def annular_profile(ds):
+    """The calibration input of one annular run and its summary numbers."""
+    from ngf.measure import radial_profiles
+
+    pr = radial_profiles(ds)
+    R = float(ds.attrs["cell_R"])
+    r = pr["r"]
+    inner = (r > r[0] + 2.0) & (r < r[-1] - 2.0) & np.isfinite(pr["mu"])
+    # Eq. 6 fit: μ(r) = K / r² by least squares over the gap (2 d from the walls)
+    x = 1.0 / r[inner] ** 2
+    K = float(np.sum(x * pr["mu"][inner]) / np.sum(x * x)) if inner.any() else float("nan")
+    prof = {"R": R, "Ro": pr["Ro_mean"], "mu_wall": pr["mu_wall"], "r": r[inner], "mu": pr["mu"][inner],
+            "I": pr["I"][inner], "I_err": pr["I_err"][inner],
+            "mu_blocks": pr["mu_blocks"][:, inner], "I_blocks": pr["I_blocks"][:, inner]}
+    summary = {"R": R, "sector": float(ds.attrs["cell_sector"]), "V": float(ds.attrs["cell_V"]),
+               "Ro": pr["Ro_mean"], "S_w": pr["S_w"], "S_w_err": pr["S_w_err"], "mu_wall": pr["mu_wall"],
+               "mu_wall_eq6_fit": K / R ** 2, "P_outer": pr["P_outer"], "n_grains": int(ds.attrs["n_grains"])}
+    return prof, summary, pr
+
+
+def analyse(campaign, folder):
+    """Analyse every material of a campaign from its cached runs.
+
+    Returns (results, extras): ``results`` is JSON-ready (one dict per
+    material); ``extras`` holds arrays and objects for the figures.
+    """
+    from ngf.calibrate import fit_A
+    from ngf.errors import ParameterError
+    from ngf.published import record
+
+    specs = campaign.runs()
+    results, extras = [], []
+    cal = campaign.calibration
+    for mat in campaign.materials:
+        mine = [s for s in specs if s["material"] == mat]
+        planar, annular, profiles, radial = [], [], [], []
+        for s in mine:
+            ds = load_verified(run_path(folder, s), s)
+            if ds is None:
+                raise ParameterError(f"run {run_path(folder, s).name} is missing or corrupted in "
+                                     f"{folder}: run `ngf reproduce` to (re)compute it")
+            if s["kind"] == "planar":
+                planar.append((planar_point(ds), ds))
+            else:
+                prof, summ, pr = annular_profile(ds)
+                annular.append((summ, ds))
+                profiles.append(prof)
+                radial.append(pr)
+        planar.sort(key=lambda t: t[0]["V"])
+        loc, local = fit_local([p for p, _ in planar])
+        res = {"material": dict(mat), "mu_surf": mat["mu_surf"], "planar": [p for p, _ in planar],
+               "local": local, "annular": [a for a, _ in annular]}
+        A = None
+        usable = [p for p in profiles if np.isfinite(p["mu_wall"]) and p["mu_wall"] > 0
+                  and np.isfinite(p["Ro"]) and np.sum(np.isfinite(p["I"]) & np.isfinite(p["mu"])) >= 3]
+        if loc is None:
+            res["A"] = {"status": "skipped", "message": "no local fit"}
+        elif not usable:
+            res["A"] = {"status": "skipped", "message": "no usable annular profile (S_w > 0 and 3 finite points)"}
+        else:
+            try:
+                A = fit_A(loc, usable, I_range=tuple(cal["I_range"]), bc=cal["bc"],
+                          A_bounds=tuple(cal["A_bounds"]), n_boot=cal["n_boot"], seed=campaign.campaign["seed"])
+            except ParameterError as exc:
+                res["A"] = {"status": "failed", "message": str(exc)}
+            else:
+                res["A"] = {"A": A.A, "interval": list(A.interval), "objective": A.objective,
+                            "status": int(A.status), "message": A.message, "n_points": int(A.n_points)}
+                if not np.isfinite(A.A):
+                    A = None
+        try:
+            res["paper"] = record(mat["mu_surf"])
+        except ParameterError:
+            res["paper"] = None
+        results.append(_clean(res))
+        extras.append({"local": loc, "A": A, "planar": planar, "annular": annular, "profiles": profiles,
+                       "radial": radial})
+    return results, extras

@@ -1,0 +1,227 @@
+"""Campaign definitions: the TOML schema, validation, presets.
+
+A campaign is a TOML file and the same thing as a :class:`Campaign` object::
+
+    [campaign]            name, seed, integrator, dt_fraction, skin
+    [[material]]          one table per material: mu_surf and any Material field
+    [planar]              V = [...], gap, width, travel_steady, travel_average,
+                          n_snapshots, n_blocks, exclude, t_min
+    [[annular]]           one table per cell: R, sector, V, Ro_factor, travel_steady,
+                          travel_average, n_snapshots, n_blocks
+    [calibration]         I_range, bc, n_boot, A_bounds
+
+Every key is checked: an unknown key, a wrong type or an out-of-range value
+raises :class:`ngf.errors.ParameterError` naming the key and what is allowed.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from ngf.errors import ParameterError
+
+PRESETS = ("quick", "paper")
+
+# key -> (type, default); type is float, int, str, bool or "floats" (list of floats)
+CAMPAIGN_KEYS = {"name": (str, "campaign"), "seed": (int, 0), "integrator": (str, "verlet"),
+                 "dt_fraction": (float, 0.01), "skin": (float, 0.3)}
+MATERIAL_KEYS = {"mu_surf": (float, None), "e": (float, 0.1), "kt_kn": (float, 0.5), "kn": (float, 1.0e4),
+                 "polydispersity": (float, 0.2), "damping": (str, "restitution")}
+PLANAR_KEYS = {"V": ("floats", None), "gap": (float, 50.0), "width": (float, 50.0),
+               "travel_steady": (float, 100.0), "travel_average": (float, 200.0),
+               "n_snapshots": (int, 400), "n_blocks": (int, 8), "exclude": (float, 5.0),
+               "t_min": (float, 0.0)}
+ANNULAR_KEYS = {"R": (float, None), "sector": (float, None), "V": (float, 2.5), "Ro_factor": (float, 3.0),
+                "travel_steady": (float, 100.0), "travel_average": (float, 200.0),
+                "n_snapshots": (int, 400), "n_blocks": (int, 8)}
+CALIBRATION_KEYS = {"I_range": ("floats", [5e-4, 5e-2]), "bc": (str, "dirichlet"), "n_boot": (int, 200),
+                    "A_bounds": ("floats", [0.05, 5.0])}
+SECTIONS = {"campaign": CAMPAIGN_KEYS, "material": MATERIAL_KEYS, "planar": PLANAR_KEYS,
+            "annular": ANNULAR_KEYS, "calibration": CALIBRATION_KEYS}
+
+
+def _coerce(where, key, value, kind):
+    name = f"{where}.{key}"
+    if kind == "floats":
+        if not isinstance(value, list) or not value:
+            raise ParameterError(f"{name} = {value!r}: expected a non-empty list of numbers")
+        return [_coerce(where, f"{key}[{i}]", v, float) for i, v in enumerate(value)]
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"{name} = {value!r}: expected a number")
+        if not math.isfinite(value):
+            raise ParameterError(f"{name} = {value!r}: must be finite")
+        return float(value)
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParameterError(f"{name} = {value!r}: expected an integer")
+        return value
+    if kind is str:
+        if not isinstance(value, str):
+            raise ParameterError(f"{name} = {value!r}: expected a string")
+        return value
+    raise AssertionError(kind)
+
+
+def _table(where, data, keys):
+    if not isinstance(data, dict):
+        raise ParameterError(f"{where} = {data!r}: expected a table")
+    out = {}
+    for k, v in data.items():
+        if k not in keys:
+            raise ParameterError(f"{where}.{k}: unknown key; allowed keys are {', '.join(sorted(keys))}")
+        out[k] = _coerce(where, k, v, keys[k][0])
+    for k, (kind, default) in keys.items():
+        if k not in out:
+            if default is None and not (where.startswith("annular") and k == "sector"):
+                raise ParameterError(f"{where}.{k}: missing (required)")
+            out[k] = copy.deepcopy(default)
+    return out
+
+
+@dataclass
+class Campaign:
+    """A validated campaign (see the module docstring for the schema)."""
+
+    campaign: dict
+    materials: list
+    planar: dict
+    annular: list
+    calibration: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_dict(cls, d):
+        if not isinstance(d, dict):
+            raise ParameterError("campaign: expected a TOML table at the top level")
+        for k in d:
+            if k not in SECTIONS:
+                raise ParameterError(f"{k}: unknown section; allowed sections are {', '.join(SECTIONS)}")
+        camp = _table("campaign", d.get("campaign", {}), CAMPAIGN_KEYS)
+        mats = d.get("material")
+        if not isinstance(mats, list) or not mats:
+            raise ParameterError("material: at least one [[material]] table is required")
+        materials = [_table(f"material[{i}]", m, MATERIAL_KEYS) for i, m in enumerate(mats)]
+        planar = _table("planar", d.get("planar", {}), PLANAR_KEYS)
+        ann = d.get("annular", [])
+        if not isinstance(ann, list):
+            raise ParameterError("annular: expected [[annular]] tables")
+        annular = [_table(f"annular[{i}]", a, ANNULAR_KEYS) for i, a in enumerate(ann)]
+        calib = _table("calibration", d.get("calibration", {}), CALIBRATION_KEYS)
+        c = cls(camp, materials, planar, annular, calib)
+        c.validate()
+        return c
+
+    @classmethod
+    def from_toml(cls, text, source="campaign file"):
+        try:
+            d = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError(f"{source}: not valid TOML ({exc})") from None
+        return cls.from_dict(d)
+
+    @classmethod
+    def load(cls, path):
+        p = Path(path)
+        if not p.is_file():
+            raise ParameterError(f"campaign = {str(path)!r}: no such file")
+        try:
+            text = p.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError(f"campaign = {str(path)!r}: cannot be read ({exc})") from None
+        return cls.from_toml(text, source=f"campaign = {str(path)!r}")
+
+    @classmethod
+    def preset(cls, name):
+        if name not in PRESETS:
+            raise ParameterError(f"preset = {name!r}: allowed values are {', '.join(map(repr, PRESETS))}")
+        text = resources.files("ngf.campaign").joinpath("presets", f"{name}.toml").read_text()
+        return cls.from_toml(text, source=f"preset {name!r}")
+
+    def to_dict(self):
+        return {"campaign": self.campaign, "material": self.materials, "planar": self.planar,
+                "annular": self.annular, "calibration": self.calibration}
+
+    def to_toml(self):
+        return dump_toml(self.to_dict())
+
+    def validate(self):
+        """Build every object once, so range errors surface before anything runs."""
+        from ngf.calibrate import fit_A  # noqa: F401  (import check only)
+        from ngf.dem import AnnularCell, PlanarCell
+        from ngf.errors import check_choice, check_number
+        from ngf.material import Material
+
+        check_choice("campaign.integrator", self.campaign["integrator"], ("verlet", "gear3"))
+        check_number("campaign.dt_fraction", self.campaign["dt_fraction"], 0.0, 0.2, lo_open=True)
+        check_number("campaign.skin", self.campaign["skin"], 0.0, 2.0, lo_open=True)
+        check_number("campaign.seed", self.campaign["seed"], 0, 2**63 - 1, integer=True)
+        for m in self.materials:
+            Material(**m)
+        for run in self.runs():
+            if run["kind"] == "planar":
+                PlanarCell(**run["cell"])
+            else:
+                AnnularCell(**run["cell"])
+        check_number("planar.t_min", self.planar["t_min"], 0.0, 1e7)
+        lo, hi = (self.calibration["I_range"] + [None, None])[:2]
+        if len(self.calibration["I_range"]) != 2 or not (0 < lo < hi):
+            raise ParameterError(f"calibration.I_range = {self.calibration['I_range']!r}: expected [low, high] with 0 < low < high")
+        check_choice("calibration.bc", self.calibration["bc"], ("dirichlet", "neumann"))
+        check_number("calibration.n_boot", self.calibration["n_boot"], 0, 100000, integer=True)
+        if len(self.planar["V"]) < 4:
+            raise ParameterError(f"planar.V = {self.planar['V']!r}: the local fit (Eq. 5, 4 parameters) needs at least 4 velocities")
+
+    def runs(self):
+        """Every DEM run of the campaign as a plain, hashable specification."""
+        out = []
+        common = {k: self.campaign[k] for k in ("seed", "integrator", "dt_fraction", "skin")}
+        pl = self.planar
+        for mi, m in enumerate(self.materials):
+            for V in pl["V"]:
+                ts = max(pl["travel_steady"], V * pl["t_min"])
+                cell = {"V": V, "gap": pl["gap"], "width": pl["width"], "travel_steady": ts,
+                        "travel_average": pl["travel_average"], "n_snapshots": pl["n_snapshots"],
+                        "n_blocks": pl["n_blocks"], "exclude": pl["exclude"]}
+                out.append({"kind": "planar", "material": dict(m), "cell": cell, **common})
+            for a in self.annular:
+                cell = dict(a)
+                if cell.get("sector") is None:
+                    cell.pop("sector")
+                out.append({"kind": "annular", "material": dict(m), "cell": cell, **common})
+        return out
+
+
+def _toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(v)
+
+
+def dump_toml(d):
+    """Write the campaign dict as TOML (tables and arrays of tables only)."""
+    lines = []
+    for sec in ("campaign", "material", "planar", "annular", "calibration"):
+        val = d.get(sec)
+        if val is None:
+            continue
+        tables = val if isinstance(val, list) else [val]
+        for t in tables:
+            lines.append(f"[[{sec}]]" if isinstance(val, list) else f"[{sec}]")
+            for k, v in t.items():
+                if v is None:
+                    continue
+                lines.append(f"{k} = {_toml_value(v)}")
+            lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,185 @@
+"""The figures of a campaign report (matplotlib, Agg): paper Figs. 3–6, profiles, snapshots."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path):
+    from ngf.io import atomic_path
+
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    _plt().close(fig)
+
+
+def planar_mu_I(results, extras, path):
+    """Figs. 3/4: planar μ–I points with the Eq. 5 fit, linear and semilog axes."""
+    from ngf.published import local_rheology
+
+    plt = _plt()
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4))
+    for k, (res, ex) in enumerate(zip(results, extras)):
+        c = f"C{k % 10}"
+        pts = res["planar"]
+        I = np.array([p["I"] for p in pts], float)
+        mu = np.array([p["mu"] for p in pts], float)
+        Ie = np.array([p["I_err"] or 0 for p in pts], float)
+        me = np.array([p["mu_err"] or 0 for p in pts], float)
+        Ig = np.logspace(-4, 0, 300)
+        for ax in axs:
+            ax.errorbar(I, mu, xerr=Ie, yerr=me, fmt="o", ms=4, color=c, label=f"μ_surf = {res['mu_surf']:g}")
+            if ex["local"] is not None:
+                ax.plot(Ig, ex["local"].mu(Ig), "-", color=c, lw=1)
+            if res.get("paper"):
+                ax.plot(Ig, local_rheology(res["mu_surf"]).mu(Ig), ":", color=c, lw=1)
+    axs[0].set_xlim(0, 0.25)
+    axs[1].set_xscale("log")
+    axs[1].set_xlim(1e-4, 1)
+    for ax in axs:
+        ax.set_xlabel("I")
+        ax.set_ylabel("μ")
+    axs[0].set_title("planar shear: DEM, Eq. 5 fit (—), paper (···)")
+    axs[1].set_title("semilog")
+    axs[0].legend(fontsize=8)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def ngf_vs_dem(res, ex, path):
+    """Fig. 5: NGF μ–I curves of the annuli with the calibrated A against the DEM points."""
+    from ngf.continuum import solve_annular
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4.3))
+    Ig = np.logspace(-6, 0, 300)
+    loc = ex["local"]
+    pts = res["planar"]
+    ax.plot([p["I"] for p in pts], [p["mu"] for p in pts], "ks", ms=5, label="planar DEM")
+    if loc is not None:
+        ax.plot(Ig, loc.mu(Ig), "k-", lw=1, label="local fit (Eq. 5)")
+    A = res["A"].get("A")
+    for k, (prof, summ) in enumerate(zip(ex["profiles"], res["annular"])):
+        c = f"C{k + 1}"
+        ax.plot(prof["I"], prof["mu"], ".", ms=3, color=c, label=f"annulus R = {summ['R']:g}")
+        if loc is not None and A:
+            sol = solve_annular(R=prof["R"], Ro=prof["Ro"], mu_wall=prof["mu_wall"], rheology=loc, A=A)
+            ok = sol.I > 1e-7
+            ax.plot(sol.I[ok], sol.mu[ok], "-", color=c, lw=1.2)
+    lo, hi = 5e-4, 5e-2
+    ax.axvspan(lo, hi, color="0.93", zorder=-5)
+    ax.set_xscale("log")
+    ax.set_xlim(1e-5, 1)
+    ax.set_ylim(0.0, 0.7)
+    ax.set_xlabel("I")
+    ax.set_ylabel("μ")
+    title = f"μ_surf = {res['mu_surf']:g}"
+    if A:
+        lo_, hi_ = res["A"]["interval"]
+        title += f": A = {A:.2f}" + (f" [{lo_:.2f}, {hi_:.2f}]" if lo_ is not None else "")
+    ax.set_title(title)
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def summary_vs_mu_surf(results, path):
+    """Fig. 6: A and μ_s against μ_surf with error bars, beside the paper's."""
+    from ngf.published import table2
+
+    plt = _plt()
+    fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
+    paper = table2()
+    ms = [r["mu_surf"] for r in paper]
+    axs[0].plot(ms, [r["A"] for r in paper], "k^--", mfc="none", label="paper")
+    axs[1].plot(ms, [r["mu_s"] for r in paper], "k^--", mfc="none", label="paper")
+    for res in results:
+        A = res["A"].get("A")
+        if A:
+            lo, hi = res["A"]["interval"]
+            yerr = None if lo is None else [[A - lo], [hi - A]]
+            axs[0].errorbar([res["mu_surf"]], [A], yerr=yerr, fmt="o", color="C3", capsize=3)
+        loc = res["local"]
+        if loc.get("mu_s") is not None:
+            axs[1].errorbar([res["mu_surf"]], [loc["mu_s"]], yerr=[(loc.get("stderr") or {}).get("mu_s") or 0],
+                            fmt="o", color="C3", capsize=3)
+    axs[0].plot([], [], "o", color="C3", label="ngf")
+    axs[1].plot([], [], "o", color="C3", label="ngf")
+    axs[0].set_ylabel("A")
+    axs[1].set_ylabel("μ_s")
+    for ax in axs:
+        ax.set_xlabel("μ_surf")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def velocity_profiles(res, ex, path):
+    """Velocity profiles: planar v_x(y)/V and annular v_θ(r) (DEM and NGF)."""
+    from ngf.continuum import solve_annular
+
+    plt = _plt()
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4))
+    for k, (pt, ds) in enumerate(ex["planar"]):
+        y = ds["y"].values
+        v = np.nanmean(ds["v_x"].values, axis=0)
+        ok = np.isfinite(v)
+        axs[0].plot(y[ok], v[ok] / pt["V"], "-", lw=1, color=f"C{k % 10}", label=f"V = {pt['V']:g}")
+    axs[0].set_xlabel("y [d]")
+    axs[0].set_ylabel("v_x / V")
+    axs[0].set_title("planar")
+    axs[0].legend(fontsize=7)
+    loc, A = ex["local"], res["A"].get("A")
+    for k, (prof, pr) in enumerate(zip(ex["profiles"], ex["radial"])):
+        c = f"C{k + 1}"
+        axs[1].plot(pr["r"] - prof["R"], pr["v_theta"], "-", color=c, lw=1, label=f"DEM R = {prof['R']:g}")
+        if loc is not None and A:
+            sol = solve_annular(R=prof["R"], Ro=prof["Ro"], mu_wall=prof["mu_wall"], rheology=loc, A=A)
+            axs[1].plot(sol.r - prof["R"], sol.v, "--", color=c, lw=1)
+    axs[1].set_yscale("log")
+    axs[1].set_ylim(1e-5, 10)
+    axs[1].set_xlabel("r − R [d]")
+    axs[1].set_ylabel("v_θ")
+    axs[1].set_title("annular: DEM (—), NGF with the calibrated A (- -)")
+    axs[1].legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def snapshot(ds, path, title=""):
+    """The final configuration, grains coloured by speed (as the paper's Fig. 1)."""
+    from matplotlib.collections import EllipseCollection
+
+    plt = _plt()
+    x, y = ds["final_x"].values, ds["final_y"].values
+    d = 2 * ds["final_radius"].values
+    body = ds["final_body"].values
+    speed = np.hypot(ds["final_vx"].values, ds["final_vy"].values)
+    flow = body == 0
+    span = max(np.ptp(x), np.ptp(y))
+    fig, ax = plt.subplots(figsize=(6, 6 * max(0.3, min(1.5, np.ptp(y) / max(np.ptp(x), 1e-9)))))
+    vmax = np.percentile(speed[flow], 99) if flow.any() else 1
+    col = EllipseCollection(d[flow], d[flow], 0, units="xy", offsets=np.c_[x[flow], y[flow]],
+                            offset_transform=ax.transData, cmap="viridis", linewidths=0)
+    col.set_array(speed[flow])
+    col.set_clim(0, vmax)
+    ax.add_collection(col)
+    walls = EllipseCollection(d[~flow], d[~flow], 0, units="xy", offsets=np.c_[x[~flow], y[~flow]],
+                              offset_transform=ax.transData, facecolors="0.4", linewidths=0)
+    ax.add_collection(walls)
+    ax.set_xlim(x.min() - 1, x.max() + 1)
+    ax.set_ylim(y.min() - 1, y.max() + 1)
+    ax.set_aspect("equal")
+    ax.set_title(title, fontsize=9)
+    fig.colorbar(col, ax=ax, label="speed", shrink=0.7)
+    del span
+    fig.tight_layout()
+    _save(fig, path)
