@@ -1,0 +1,195 @@
+"""`ngf reproduce` on a tiny campaign: outputs, cache, resume, Dask, corruption, bad input."""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ngf.campaign import Campaign, report, reproduce, run_campaign
+from ngf.campaign.cache import load_verified, run_path
+from ngf.cli import main
+
+TINY = Path(__file__).parent / "data" / "tiny_campaign.toml"
+FIGS = {"fig3_4_planar_mu_I.png", "fig5_mu_I_musurf0p4.png", "fig6_A_mu_s.png", "velocity_musurf0p4.png",
+        "snapshot_annular_R10.png", "snapshot_planar_V4.png"}
+
+
+def cli(argv):
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+def checksums(folder, camp):
+    out = {}
+    for s in camp.runs():
+        ds = load_verified(run_path(folder, s), s)
+        assert ds is not None
+        out[run_path(folder, s).name] = ds.attrs["data_sha256"]
+    return out
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return Campaign.load(TINY)
+
+
+@pytest.fixture(scope="module")
+def done(tmp_path_factory, tiny):
+    folder = tmp_path_factory.mktemp("tiny")
+    reproduce(tiny, folder, workers=2, progress=False)
+    return folder
+
+
+def test_end_to_end_writes_every_output(done, tiny):
+    for name in ("table2.csv", "table2.md", "results.json", "report.html", "campaign.log", "campaign.toml"):
+        assert (done / name).is_file(), name
+    assert {p.name for p in (done / "figures").iterdir()} == FIGS
+    assert len(list((done / "runs").glob("*.nc"))) == len(tiny.runs()) == 5
+    res = json.loads((done / "results.json").read_text())
+    m = res["materials"][0]
+    assert m["mu_surf"] == 0.4 and len(m["planar"]) == 4 and len(m["annular"]) == 1
+    assert m["local"]["status"] in ("ok", "failed")
+    assert "A" in m and m["paper"]["A"] == 0.8
+    html = (done / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == len(FIGS)     # self-contained
+    csv = (done / "table2.csv").read_text().splitlines()
+    assert csv[0].startswith("mu_surf,A,A_low,A_high") and csv[1].startswith("0.4,")
+
+
+def test_second_invocation_runs_nothing(done, tiny, monkeypatch):
+    import ngf.campaign.execute as ex
+
+    def boom(spec):
+        raise AssertionError("simulated although cached")
+    monkeypatch.setattr(ex, "simulate", boom)
+    results = run_campaign(tiny, done, workers=1, progress=False)
+    assert all(r["cached"] for r in results)
+    assert "5 found in the cache, 0 to run" in (done / "campaign.log").read_text()
+
+
+def test_report_rebuilds_without_simulating(done, monkeypatch, capsys):
+    import ngf.campaign.execute as ex
+
+    monkeypatch.setattr(ex, "simulate", lambda spec: (_ for _ in ()).throw(AssertionError("simulated")))
+    before = (done / "table2.csv").read_text()
+    (done / "table2.csv").unlink()
+    assert cli(["report", str(done)]) == 0
+    assert (done / "table2.csv").read_text() == before
+    assert "report:" in capsys.readouterr().out
+
+
+def test_corrupted_cache_file_is_rerun(done, tiny, tmp_path):
+    folder = tmp_path / "c"
+    shutil.copytree(done, folder)
+    ref = checksums(done, tiny)
+    spec = [s for s in tiny.runs() if s["kind"] == "planar"][0]
+    path = run_path(folder, spec)
+    import h5py
+
+    with h5py.File(path, "r+") as f:                                 # a changed number in the data
+        f["final_x"][3] = f["final_x"][3] + 1e-9
+    other = run_path(folder, [s for s in tiny.runs() if s["kind"] == "planar"][1])
+    other.write_bytes(other.read_bytes()[:1000])                    # truncated
+    assert load_verified(path, spec) is None
+    results = run_campaign(tiny, folder, workers=1, progress=False)
+    assert sum(not r["cached"] for r in results) == 2
+    assert checksums(folder, tiny) == ref
+    assert "corrupted: rerunning" in (folder / "campaign.log").read_text()
+
+
+def test_killed_campaign_resumes_to_the_same_results(done, tiny, tmp_path):
+    folder = tmp_path / "k"
+    cmd = [sys.executable, "-m", "ngf.cli", "reproduce", "--campaign", str(TINY), "--out", str(folder),
+           "--workers", "1", "--quiet"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.time()
+    while time.time() - t0 < 120:
+        if list((folder / "runs").glob("*.nc")) or proc.poll() is not None:
+            break
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    n_before = len(list((folder / "runs").glob("*.nc")))
+    assert n_before < len(tiny.runs()), "the campaign finished before it could be killed"
+    assert not (folder / "table2.csv").exists()
+    assert cli(["reproduce", "--campaign", str(TINY), "--out", str(folder), "--workers", "2", "--quiet"]) == 0
+    assert checksums(folder, tiny) == checksums(done, tiny)
+    assert (folder / "table2.csv").read_text() == (done / "table2.csv").read_text()
+    log = (folder / "campaign.log").read_text()
+    assert f"{n_before} found in the cache, {len(tiny.runs()) - n_before} to run" in log
+    assert not list((folder / "runs").glob(".*.part"))   # no half-written file is left to be taken
+
+
+def test_dask_local_cluster_gives_identical_results(done, tiny, tmp_path):
+    pytest.importorskip("dask.distributed", reason="dask is a test extra: pip install -e '.[test]'")
+    folder = tmp_path / "d"
+    run_campaign(tiny, folder, scheduler="local:2", progress=False)
+    assert checksums(folder, tiny) == checksums(done, tiny)
+    report(tiny, folder)
+    assert (folder / "table2.csv").read_text() == (done / "table2.csv").read_text()
+
+
+def test_fit_commands_on_run_files(done, tiny, tmp_path, capsys):
+    planar = [str(run_path(done, s)) for s in tiny.runs() if s["kind"] == "planar"]
+    annular = [str(run_path(done, s)) for s in tiny.runs() if s["kind"] == "annular"]
+    local = tmp_path / "local.json"
+    cli(["fit", "local", *planar, "--out", str(local)])
+    d = json.loads(local.read_text())
+    assert {"mu_s", "mu0", "b", "C", "stderr", "points"} <= set(d) and len(d["points"]) == 4
+    capsys.readouterr()
+    cli(["fit", "A", "--local", str(local), *annular, "--n-boot", "5"])
+    out = json.loads(capsys.readouterr().out)
+    assert {"A", "interval", "objective", "status", "n_points"} <= set(out)
+    # wrong kinds and non-NetCDF files: one line, exit 2
+    assert cli(["fit", "local", *annular]) == 2
+    bad = tmp_path / "bad.nc"
+    bad.write_text("not netcdf")
+    assert cli(["fit", "local", str(bad)]) == 2
+    assert "not a readable NetCDF file" in capsys.readouterr().err
+
+
+def test_preset_show_round_trips(capsys):
+    for name in ("quick", "paper"):
+        assert cli(["campaign", "show", name]) == 0
+        text = capsys.readouterr().out
+        c = Campaign.from_toml(text)
+        assert c.to_dict() == Campaign.preset(name).to_dict()
+    paper = Campaign.preset("paper")
+    assert len(paper.materials) == 7 and len(paper.planar["V"]) == 8 and len(paper.annular) == 3
+    assert len(paper.runs()) == 7 * 11
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (("mu_surf = 0.4", "mu_surf = 0.4\nfriction = 3"), "material[0].friction: unknown key"),
+    (("gap = 10.0", "gap = \"wide\""), "planar.gap = 'wide': expected a number"),
+    (("mu_surf = 0.4", "mu_surf = -1.0"), "mu_surf = -1.0"),
+    (("[calibration]", "[calibrate]"), "calibrate: unknown section"),
+    (("V = [0.5, 1.0, 2.0, 4.0]", "V = [0.5, 1.0]"), "planar.V"),
+    (("n_boot = 20", "n_boot = 2.5"), "calibration.n_boot = 2.5: expected an integer"),
+    (("sector = 0.25", "sector = 0.5"), "sector = 0.5"),
+    (("[[material]]", "[[material"), "not valid TOML"),
+])
+def test_bad_campaign_file_exit_2_nothing_run(tmp_path, capsys, edit, needle):
+    f = tmp_path / "c.toml"
+    f.write_text(TINY.read_text().replace(*edit, 1))
+    out = tmp_path / "out"
+    assert cli(["reproduce", "--campaign", str(f), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err, err
+    assert not out.exists()
+
+
+def test_unknown_preset_and_bad_workers(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert cli(["reproduce", "--preset", "huge", "--out", str(out)]) == 2
+    assert "preset = 'huge': allowed values are 'quick', 'paper'" in capsys.readouterr().err
+    assert cli(["reproduce", "--campaign", str(TINY), "--workers", "0", "--out", str(out)]) == 2
+    assert cli(["reproduce", "--campaign", str(TINY), "--scheduler", "local:0", "--out", str(out)]) == 2
+    assert not out.exists()
