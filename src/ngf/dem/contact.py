@@ -44,7 +44,9 @@ P_SKIN = 10   # Verlet skin
 P_GEOM = 11   # geometry code (GEOM_*)
 P_GX = 12     # body acceleration (gravity) on flowing grains, x
 P_GY = 13     # body acceleration, y
-N_PARAMS = 14
+P_CLAMP_FLOOR = 14   # lower bound of F_n: 0 with the clamp, -inf without
+P_KT_SAFE = 15       # k_t, or inf where k_t = 0 (so that a slip sets ξ = 0)
+N_PARAMS = 16
 
 GEOM_PLANAR = 0
 GEOM_ANNULAR = 1
@@ -68,6 +70,8 @@ def pack_params(material, dt, skin, geom, L=0.0, theta=0.0, gravity=(0.0, 0.0)):
     p[P_GEOM] = geom
     p[P_GX] = gravity[0]
     p[P_GY] = gravity[1]
+    p[P_CLAMP_FLOOR] = 0.0 if material.clamp else -math.inf
+    p[P_KT_SAFE] = material.kt if material.kt > 0 else math.inf
     return p
 
 
@@ -224,3 +228,173 @@ def all_pairs_forces(x, y, vx, vy, w, rad, inv_m, body, hist, fx, fy, tq, p):
                 fx[b] -= gbx
                 fy[b] -= gby
                 tq[b] -= lb * ft
+
+
+# ---- the time loop's force kernels -------------------------------------------------------
+#
+# The same law as :func:`contact_law`, arranged for speed: r_a + r_b and g_n come from the
+# per-pair constants of the list (``rsum``, ``gnp``, filled at each rebuild), the velocities
+# and spin of b are loaded only for touching pairs, and the periodic image is applied only
+# where the image code is not 0.  :func:`list_forces` is the serial kernel;
+# :func:`list_forces_threaded` computes the same numbers, bit for bit, with threads: rows
+# in parallel (pair forces stored per pair, row sums per grain), then each grain gathers
+# the reactions of its column of the list in increasing pair order — the order in which
+# the serial kernel scatters them — and adds its row sum last, as the serial kernel does.
+
+
+@nb.njit(cache=True, inline="always")
+def list_pair(k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
+              fn_out, ft_out, geom, p):
+    """Pair k of the list for the row grain a.  Updates hist, fn_out, ft_out at k.
+
+    Returns (touching, gx, gy, ta, gbx, gby, tb): the force (gx, gy) and torque ta on a;
+    b receives the force −(gbx, gby) (rotated back to b's frame) and the torque tb.
+    """
+    b = nbr[k]
+    s = img[k]
+    xb = x[b]
+    yb = y[b]
+    if s != 0:
+        if geom == GEOM_PLANAR:
+            xb = xb + s * p[P_L]
+        else:
+            c = p[P_COS]
+            sn = p[P_SIN] if s > 0 else -p[P_SIN]
+            xb, yb = c * xb - sn * yb, sn * xb + c * yb
+    dx = xa - xb
+    dy = ya - yb
+    r2 = dx * dx + dy * dy
+    rs = rsum[k]
+    if r2 >= rs * rs:
+        hist[k] = 0.0
+        fn_out[k] = 0.0
+        ft_out[k] = 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    vxb = vx[b]
+    vyb = vy[b]
+    if s != 0 and geom != GEOM_PLANAR:
+        c = p[P_COS]
+        sn = p[P_SIN] if s > 0 else -p[P_SIN]
+        vxb, vyb = c * vxb - sn * vyb, sn * vxb + c * vyb
+    dvx = vxa - vxb
+    dvy = vya - vyb
+    dist = math.sqrt(r2)
+    inv = 1.0 / dist
+    nx = dx * inv
+    ny = dy * inv
+    delta = rs - dist
+    la = ra - 0.5 * delta
+    lb = rad[b] - 0.5 * delta
+    vn = dvx * nx + dvy * ny
+    vt = -dvx * ny + dvy * nx - (wa * la + w[b] * lb)
+    fel = p[P_KN] * delta
+    fn = fel - gnp[k] * vn
+    # branch-free clamp and Coulomb cap (the same numbers as contact_law's branches)
+    fn = max(fn, p[P_CLAMP_FLOOR])
+    kt = p[P_KT]
+    xi = hist[k] + vt * p[P_DT]
+    ft = -kt * xi
+    ftmax = p[P_MU] * fel
+    ftc = min(max(ft, -ftmax), ftmax)
+    xs = -ftc / p[P_KT_SAFE]
+    slip = ftc != ft
+    xi = xs if slip else xi
+    ft = ftc
+    hist[k] = xi
+    fn_out[k] = fn
+    ft_out[k] = ft
+    gx = fn * nx - ft * ny
+    gy = fn * ny + ft * nx
+    gbx, gby = force_back(geom, s, gx, gy, p)
+    return True, gx, gy, -(la * ft), gbx, gby, -(lb * ft)
+
+
+@nb.njit(cache=True)
+def list_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out,
+                fx, fy, tq, p):
+    """Forces and torques from the list (serial).  Returns the number of touching pairs."""
+    n = x.shape[0]
+    geom = int(p[P_GEOM])
+    for i in range(n):
+        fx[i] = 0.0
+        fy[i] = 0.0
+        tq[i] = 0.0
+    ncontact = 0
+    for a in range(n):
+        xa = x[a]
+        ya = y[a]
+        vxa = vx[a]
+        vya = vy[a]
+        wa = w[a]
+        ra = rad[a]
+        fxa = 0.0
+        fya = 0.0
+        tqa = 0.0
+        for k in range(start[a], start[a + 1]):
+            ok, gx, gy, ta, gbx, gby, tb = list_pair(
+                k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
+                fn_out, ft_out, geom, p)
+            if ok:
+                ncontact += 1
+                b = nbr[k]
+                fxa += gx
+                fya += gy
+                tqa += ta
+                fx[b] -= gbx
+                fy[b] -= gby
+                tq[b] += tb
+        fx[a] += fxa
+        fy[a] += fya
+        tq[a] += tqa
+    return ncontact
+
+
+@nb.njit(cache=True, parallel=True)
+def list_forces_threaded(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out,
+                         ft_out, fx, fy, tq, p, cstart, cpair, pgx, pgy, ptq, rfx, rfy, rtq):
+    """:func:`list_forces` with threads, the same numbers bit for bit.
+
+    ``cstart, cpair``: the transposed list (:func:`ngf.dem.neighbors.column_index`);
+    ``pgx, pgy, ptq`` (per pair) and ``rfx, rfy, rtq`` (per grain) are scratch.
+    """
+    n = x.shape[0]
+    geom = int(p[P_GEOM])
+    ncontact = 0
+    for a in nb.prange(n):
+        xa = x[a]
+        ya = y[a]
+        vxa = vx[a]
+        vya = vy[a]
+        wa = w[a]
+        ra = rad[a]
+        fxa = 0.0
+        fya = 0.0
+        tqa = 0.0
+        for k in range(start[a], start[a + 1]):
+            ok, gx, gy, ta, gbx, gby, tb = list_pair(
+                k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
+                fn_out, ft_out, geom, p)
+            if ok:
+                ncontact += 1
+                fxa += gx
+                fya += gy
+                tqa += ta
+            pgx[k] = gbx
+            pgy[k] = gby
+            ptq[k] = tb
+        rfx[a] = fxa
+        rfy[a] = fya
+        rtq[a] = tqa
+    for i in nb.prange(n):
+        gx = 0.0
+        gy = 0.0
+        gt = 0.0
+        for q in range(cstart[i], cstart[i + 1]):
+            k = cpair[q]
+            gx -= pgx[k]
+            gy -= pgy[k]
+            gt += ptq[k]
+        fx[i] = gx + rfx[i]
+        fy[i] = gy + rfy[i]
+        tq[i] = gt + rtq[i]
+    return ncontact

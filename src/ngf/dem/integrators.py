@@ -20,6 +20,10 @@ rebuilds the list and calls again with ``start_at_forces=True``, which resumes
 that step at 5.  The result is the same as if the list had been rebuilt inside
 the step.  Counts returned are whole steps completed.
 
+:func:`advance_threaded` is the same loop with threads (``numba.prange`` over grains and
+over the rows of the list): it gives the same numbers, bit for bit, whatever the number of
+threads, and the same as :func:`advance` (see :func:`ngf.dem.contact.list_forces_threaded`).
+
 Accumulator array ``acc``: acc[0] += 1 per step, acc[1 + k] += W[W_F1X + k]
 (wall loads), acc[ACC_NC] += number of touching pairs.
 """
@@ -27,7 +31,7 @@ from __future__ import annotations
 
 import numba as nb
 
-from ngf.dem.contact import P_DT, P_GEOM, P_GX, P_GY, P_SKIN, pair_forces
+from ngf.dem.contact import P_DT, P_GEOM, P_GX, P_GY, P_SKIN, list_forces, list_pair
 from ngf.dem.walls import W_F1X, move_walls, wall_loads
 
 VERLET = 0
@@ -57,11 +61,59 @@ def _over_skin(x, y, xref, yref, lim2):
     return False
 
 
+@nb.njit(cache=True, inline="always")
+def _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw):
+    axi = ax[i]
+    ayi = ay[i]
+    awi = aw[i]
+    bxi = bx[i]
+    byi = by[i]
+    bwi = bw[i]
+    x[i] += dt * vx[i] + dt2 * axi + dt3 * bxi
+    y[i] += dt * vy[i] + dt2 * ayi + dt3 * byi
+    vx[i] += dt * axi + dt2 * bxi
+    vy[i] += dt * ayi + dt2 * byi
+    w[i] += dt * awi + dt2 * bwi
+    ax[i] = axi + dt * bxi
+    ay[i] = ayi + dt * byi
+    aw[i] = awi + dt * bwi
+
+
+@nb.njit(cache=True, inline="always")
+def _gear_correct(i, c0, c1, c3, gx, gy, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
+                  inv_m, inv_i):
+    # Δ in units of a: x += G0 Δa dt²/2, v += G1 Δa dt/2, a += G2 Δa, b += G3 Δa 3/dt
+    dax = fx[i] * inv_m[i] + gx - ax[i]
+    day = fy[i] * inv_m[i] + gy - ay[i]
+    daw = tq[i] * inv_i[i] - aw[i]
+    x[i] += c0 * dax
+    y[i] += c0 * day
+    vx[i] += c1 * dax
+    vy[i] += c1 * day
+    w[i] += c1 * daw
+    ax[i] += G2 * dax
+    ay[i] += G2 * day
+    aw[i] += G2 * daw
+    bx[i] += c3 * dax
+    by[i] += c3 * day
+    bw[i] += c3 * daw
+
+
+@nb.njit(cache=True, inline="always")
+def _verlet_kick(i, hdt, gx, gy, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i):
+    ax[i] = fx[i] * inv_m[i] + gx
+    ay[i] = fy[i] * inv_m[i] + gy
+    aw[i] = tq[i] * inv_i[i]
+    vx[i] += hdt * ax[i]
+    vy[i] += hdt * ay[i]
+    w[i] += hdt * aw[i]
+
+
 @nb.njit(cache=True)
 def advance(integ, nsteps, start_at_forces,
             x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
             rad, inv_m, inv_i, ranges,
-            start, nbr, img, hist, fn, ft, xref, yref,
+            start, nbr, img, rsum, gnp, hist, fn, ft, xref, yref,
             p, W, wp, acc):
     """Advance the state by up to ``nsteps`` steps. Returns (steps_done, status)."""
     dt = p[P_DT]
@@ -89,52 +141,149 @@ def advance(integ, nsteps, start_at_forces,
                     y[i] += dt * vy[i]
             else:
                 for i in range(nf):
-                    axi = ax[i]
-                    ayi = ay[i]
-                    awi = aw[i]
-                    bxi = bx[i]
-                    byi = by[i]
-                    bwi = bw[i]
-                    x[i] += dt * vx[i] + dt2 * axi + dt3 * bxi
-                    y[i] += dt * vy[i] + dt2 * ayi + dt3 * byi
-                    vx[i] += dt * axi + dt2 * bxi
-                    vy[i] += dt * ayi + dt2 * byi
-                    w[i] += dt * awi + dt2 * bwi
-                    ax[i] = axi + dt * bxi
-                    ay[i] = ayi + dt * byi
-                    aw[i] = awi + dt * bwi
+                    _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw)
             move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt)
             if _over_skin(x, y, xref, yref, lim2):
                 return done, REBUILD
         resume = False
-        nc = pair_forces(x, y, vx, vy, w, rad, inv_m, start, nbr, img, hist, fn, ft,
+        nc = list_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft,
                          fx, fy, tq, p)
         wall_loads(geom, x, y, fx, fy, ranges, W)
         if integ == VERLET:
             for i in range(nf):
-                ax[i] = fx[i] * inv_m[i] + gx
-                ay[i] = fy[i] * inv_m[i] + gy
-                aw[i] = tq[i] * inv_i[i]
-                vx[i] += hdt * ax[i]
-                vy[i] += hdt * ay[i]
-                w[i] += hdt * aw[i]
+                _verlet_kick(i, hdt, gx, gy, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i)
         else:
             for i in range(nf):
-                # Δ in units of a: x += G0 Δa dt²/2, v += G1 Δa dt/2, a += G2 Δa, b += G3 Δa 3/dt
-                dax = fx[i] * inv_m[i] + gx - ax[i]
-                day = fy[i] * inv_m[i] + gy - ay[i]
-                daw = tq[i] * inv_i[i] - aw[i]
-                x[i] += c0 * dax
-                y[i] += c0 * day
-                vx[i] += c1 * dax
-                vy[i] += c1 * day
-                w[i] += c1 * daw
-                ax[i] += G2 * dax
-                ay[i] += G2 * day
-                aw[i] += G2 * daw
-                bx[i] += c3 * dax
-                by[i] += c3 * day
-                bw[i] += c3 * daw
+                _gear_correct(i, c0, c1, c3, gx, gy, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
+                              fx, fy, tq, inv_m, inv_i)
+        acc[0] += 1.0
+        for k in range(N_ACC_LOADS):
+            acc[1 + k] += W[W_F1X + k]
+        acc[ACC_NC] += nc
+        done += 1
+    return done, DONE
+
+
+@nb.njit(cache=True, parallel=True)
+def advance_threaded(integ, nsteps, start_at_forces,
+                     x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
+                     rad, inv_m, inv_i, ranges,
+                     start, nbr, img, rsum, gnp, hist, fn, ft, xref, yref,
+                     p, W, wp, acc, cstart, cpair, pgx, pgy, ptq, rfx, rfy, rtq):
+    """:func:`advance` with threads (same arguments, plus the transposed list and scratch).
+
+    Two parallel regions per step: (1) the rows of the list (pair forces, row sums);
+    (2) per grain: gather its column, add its row sum, kick or correct it, and already
+    drift or predict it for the next step, checking its displacement.  Every grain goes
+    through the same operations as in :func:`advance`, so the numbers are the same.
+    """
+    dt = p[P_DT]
+    geom = int(p[P_GEOM])
+    n = x.shape[0]
+    nf = ranges[0]
+    lim2 = (0.5 * p[P_SKIN]) ** 2
+    hdt = 0.5 * dt
+    gx = p[P_GX]
+    gy = p[P_GY]
+    dt2 = 0.5 * dt * dt
+    dt3 = dt * dt * dt / 6.0
+    c0 = G0 * dt2
+    c1 = G1 * hdt
+    c3 = G3 * 3.0 / dt
+    done = 0
+    resume = start_at_forces
+    drifted = False
+    over = 0
+    for _ in range(nsteps):
+        if not resume:
+            if not drifted:
+                over = 0
+                for i in nb.prange(nf):
+                    if integ == VERLET:
+                        vx[i] += hdt * ax[i]
+                        vy[i] += hdt * ay[i]
+                        w[i] += hdt * aw[i]
+                        x[i] += dt * vx[i]
+                        y[i] += dt * vy[i]
+                    else:
+                        _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw)
+                    ddx = x[i] - xref[i]
+                    ddy = y[i] - yref[i]
+                    if ddx * ddx + ddy * ddy > lim2:
+                        over += 1
+            move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt)
+            if over == 0:
+                for i in range(nf, n):
+                    ddx = x[i] - xref[i]
+                    ddy = y[i] - yref[i]
+                    if ddx * ddx + ddy * ddy > lim2:
+                        over += 1
+            if over > 0:
+                return done, REBUILD
+        resume = False
+        # (1) rows of the list
+        nc = 0
+        for a in nb.prange(n):
+            xa = x[a]
+            ya = y[a]
+            vxa = vx[a]
+            vya = vy[a]
+            wa = w[a]
+            ra = rad[a]
+            fxa = 0.0
+            fya = 0.0
+            tqa = 0.0
+            for k in range(start[a], start[a + 1]):
+                ok, ga, gb, ta, gbx, gby, tb = list_pair(
+                    k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp,
+                    hist, fn, ft, geom, p)
+                if ok:
+                    nc += 1
+                    fxa += ga
+                    fya += gb
+                    tqa += ta
+                pgx[k] = gbx
+                pgy[k] = gby
+                ptq[k] = tb
+            rfx[a] = fxa
+            rfy[a] = fya
+            rtq[a] = tqa
+        # (2) per grain: column gather, integration, next drift
+        more = done + 1 < nsteps
+        over = 0
+        for i in nb.prange(n):
+            sx = 0.0
+            sy = 0.0
+            st = 0.0
+            for q in range(cstart[i], cstart[i + 1]):
+                k = cpair[q]
+                sx -= pgx[k]
+                sy -= pgy[k]
+                st += ptq[k]
+            fx[i] = sx + rfx[i]
+            fy[i] = sy + rfy[i]
+            tq[i] = st + rtq[i]
+            if i < nf:
+                if integ == VERLET:
+                    _verlet_kick(i, hdt, gx, gy, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i)
+                    if more:
+                        vx[i] += hdt * ax[i]
+                        vy[i] += hdt * ay[i]
+                        w[i] += hdt * aw[i]
+                        x[i] += dt * vx[i]
+                        y[i] += dt * vy[i]
+                else:
+                    _gear_correct(i, c0, c1, c3, gx, gy, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
+                                  fx, fy, tq, inv_m, inv_i)
+                    if more:
+                        _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw)
+                if more:
+                    ddx = x[i] - xref[i]
+                    ddy = y[i] - yref[i]
+                    if ddx * ddx + ddy * ddy > lim2:
+                        over += 1
+        drifted = more
+        wall_loads(geom, x, y, fx, fy, ranges, W)
         acc[0] += 1.0
         for k in range(N_ACC_LOADS):
             acc[1 + k] += W[W_F1X + k]

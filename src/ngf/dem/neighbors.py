@@ -19,7 +19,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ngf.dem.contact import GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN
+from ngf.dem.contact import GEOM_PLANAR, P_COS, P_G0, P_G1, P_GEOM, P_L, P_SIN
 
 
 @nb.njit(cache=True)
@@ -201,6 +201,106 @@ def carry_history(old_start, old_nbr, old_hist, new_start, new_nbr, new_hist):
 
 
 @nb.njit(cache=True)
+def carry_history_permuted(old_start, old_nbr, old_hist, new_start, new_nbr, new_hist, perm):
+    """:func:`carry_history` across a renumbering: new grain i was old grain ``perm[i]``.
+
+    The new pair (a, b) is looked up in the old row of min(perm[a], perm[b]).
+    """
+    n = new_start.shape[0] - 1
+    for a in range(n):
+        oa = perm[a]
+        for k in range(new_start[a], new_start[a + 1]):
+            ob = perm[new_nbr[k]]
+            lo = oa if oa < ob else ob
+            hi = ob if oa < ob else oa
+            h = 0.0
+            for u in range(old_start[lo], old_start[lo + 1]):
+                if old_nbr[u] == hi:
+                    h = old_hist[u]
+                    break
+            new_hist[k] = h
+
+
+@nb.njit(cache=True)
+def pair_constants(start, nbr, rad, inv_m, p, rsum, gnp):
+    """Per-pair constants of the contact law between rebuilds: r_a + r_b and g_n(m_eff)."""
+    n = start.shape[0] - 1
+    g0 = p[P_G0]
+    g1 = p[P_G1]
+    for a in range(n):
+        ra = rad[a]
+        ima = inv_m[a]
+        for k in range(start[a], start[a + 1]):
+            b = nbr[k]
+            rsum[k] = ra + rad[b]
+            m_eff = 1.0 / (ima + inv_m[b])
+            gnp[k] = g0 + g1 * math.sqrt(m_eff)
+
+
+@nb.njit(cache=True)
+def column_index(start, nbr, n, cstart, cpair):
+    """Transpose of the half list: for grain b, the pairs k with nbr[k] = b, in increasing k.
+
+    Lets the threaded force kernel gather the reactions on b in the same order as the
+    serial kernel scatters them.
+    """
+    npairs = start[n]
+    for i in range(n + 1):
+        cstart[i] = 0
+    for k in range(npairs):
+        cstart[nbr[k] + 1] += 1
+    for i in range(n):
+        cstart[i + 1] += cstart[i]
+    fill = cstart[:-1].copy()
+    for k in range(npairs):
+        b = nbr[k]
+        cpair[fill[b]] = k
+        fill[b] += 1
+
+
+@nb.njit(cache=True)
+def _hilbert_key(ix, iy, order):
+    """Index of cell (ix, iy) along the Hilbert curve of a 2^order × 2^order grid."""
+    d = 0
+    s = 1 << (order - 1)
+    x = ix
+    y = iy
+    while s > 0:
+        rx = 1 if (x & s) > 0 else 0
+        ry = 1 if (y & s) > 0 else 0
+        d += s * s * ((3 * rx) ^ ry)
+        if ry == 0:
+            if rx == 1:
+                x = s - 1 - x
+                y = s - 1 - y
+            x, y = y, x
+        s >>= 1
+    return d
+
+
+@nb.njit(cache=True)
+def spatial_keys(x, y, nf, h):
+    """Hilbert-curve keys of the flowing grains on a grid of spacing h (cache-friendly order)."""
+    xmin = x[0]
+    ymin = y[0]
+    xmax = x[0]
+    ymax = y[0]
+    for i in range(nf):
+        xmin = min(xmin, x[i])
+        xmax = max(xmax, x[i])
+        ymin = min(ymin, y[i])
+        ymax = max(ymax, y[i])
+    m = max(int((xmax - xmin) / h), int((ymax - ymin) / h)) + 1
+    order = 1
+    while (1 << order) < m:
+        order += 1
+    keys = np.empty(nf, np.int64)
+    for i in range(nf):
+        keys[i] = _hilbert_key(int((x[i] - xmin) / h), int((y[i] - ymin) / h), order)
+    return keys
+
+
+@nb.njit(cache=True)
 def max_displacement2(x, y, xref, yref):
     m = 0.0
     for i in range(x.shape[0]):
@@ -216,6 +316,8 @@ class NeighborList:
     """Verlet list buffers, their growth, and history carry-over.
 
     Attributes ``start, nbr, img, hist, fn, ft`` are the arrays the kernels use;
+    ``rsum, gn`` per-pair constants (r_a + r_b, damping g_n) when the list was built
+    with the inverse masses; ``cstart, cpair`` the transposed list (threaded kernels);
     ``xref, yref`` the positions at the last build; ``builds`` counts rebuilds.
     """
 
@@ -229,6 +331,8 @@ class NeighborList:
         self.builds = 0
         self.xref = np.zeros(n)
         self.yref = np.zeros(n)
+        self.cstart = np.zeros(n + 1, np.int64)
+        self.cpair = np.zeros(0, np.int64)
 
     def _alloc(self, cap):
         self.nbr = np.zeros(cap, np.int64)
@@ -236,14 +340,21 @@ class NeighborList:
         self.hist = np.zeros(cap)
         self.fn = np.zeros(cap)
         self.ft = np.zeros(cap)
+        self.rsum = np.zeros(cap)
+        self.gn = np.zeros(cap)
 
     @property
     def capacity(self):
         return self.nbr.shape[0]
 
-    def build(self, x, y, rad, body, p):
-        """Rebuild from the current positions, carrying over tangential history."""
-        old_start = self.start.copy()
+    def build(self, x, y, rad, body, p, inv_m=None, perm=None, columns=False):
+        """Rebuild from the current positions, carrying over tangential history.
+
+        ``perm``: the grains were renumbered since the last build (new i = old perm[i]);
+        history is carried by the old numbers.  ``inv_m``: also fill the per-pair
+        constants ``rsum, gn``.  ``columns``: also build the transposed list.
+        """
+        old_start = self.start
         old_nbr = self.nbr
         old_hist = self.hist
         start = np.zeros_like(self.start)
@@ -257,11 +368,23 @@ class NeighborList:
             need2 = build_verlet_list(x, y, rad, body, self.skin, p, start, nbr, img)
             assert need2 == need
         hist = np.zeros(nbr.shape[0])
-        carry_history(old_start, old_nbr, old_hist, start, nbr, hist)
+        if perm is None:
+            carry_history(old_start, old_nbr, old_hist, start, nbr, hist)
+        else:
+            carry_history_permuted(old_start, old_nbr, old_hist, start, nbr, hist,
+                                   np.ascontiguousarray(perm, np.int64))
         self.start, self.nbr, self.img, self.hist = start, nbr, img, hist
         if self.fn.shape[0] != nbr.shape[0]:
             self.fn = np.zeros(nbr.shape[0])
             self.ft = np.zeros(nbr.shape[0])
+            self.rsum = np.zeros(nbr.shape[0])
+            self.gn = np.zeros(nbr.shape[0])
+        if inv_m is not None:
+            pair_constants(start, nbr, rad, inv_m, p, self.rsum, self.gn)
+        if columns:
+            if self.cpair.shape[0] != nbr.shape[0]:
+                self.cpair = np.zeros(nbr.shape[0], np.int64)
+            column_index(start, nbr, self.n, self.cstart, self.cpair)
         self.npairs = need
         self.builds += 1
         self.xref[:] = x

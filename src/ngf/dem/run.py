@@ -22,13 +22,45 @@ import time
 
 import numpy as np
 
-from ngf.dem.contact import P_GX, P_GY, pack_params
-from ngf.dem.integrators import ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance
-from ngf.dem.neighbors import NeighborList
-from ngf.errors import check_choice, check_number
+from ngf.dem.contact import P_GX, P_GY, list_forces, pack_params
+from ngf.dem.integrators import (ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance,
+                                 advance_threaded)
+from ngf.dem.neighbors import NeighborList, spatial_keys
+from ngf.errors import ParameterError, check_choice, check_number
 
 DEFAULT_SKIN = 0.3
 GROW_STAGES = 50
+#: threads="auto" uses one thread below this many grains (threads do not pay there)
+AUTO_THREADS_MIN_GRAINS = 8000
+#: grid spacing [d] of the Hilbert-curve order the grains are sorted into at each rebuild
+SORT_SPACING = 1.0
+#: sort=None sorts cells of at least this many flowing grains (smaller ones fit in cache)
+SORT_MIN_GRAINS = 2000
+
+
+def available_cores():
+    import os
+
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:   # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def resolve_threads(threads, n_grains):
+    """The number of threads for ``threads`` (an int ≥ 1, or "auto") and a cell of n_grains."""
+    import numba
+
+    top = numba.config.NUMBA_NUM_THREADS
+    if threads is None or threads == "auto":
+        if n_grains < AUTO_THREADS_MIN_GRAINS:
+            return 1
+        return max(1, min(top, available_cores()))
+    t = check_number("threads", threads, 1, 4096, integer=True)
+    if t > top:
+        raise ParameterError(f"threads = {threads!r}: at most {top} on this machine "
+                             f"(numba's NUMBA_NUM_THREADS)")
+    return t
 
 
 class Simulation:
@@ -38,7 +70,14 @@ class Simulation:
     """
 
     def __init__(self, cell, material, seed=0, integrator="verlet", dt_fraction=0.01,
-                 skin=DEFAULT_SKIN, state=None, walls=None, gravity=(0.0, 0.0)):
+                 skin=DEFAULT_SKIN, state=None, walls=None, gravity=(0.0, 0.0), threads=1,
+                 sort=None):
+        """``threads``: an int, or "auto" (one thread for small cells, every core for large
+        ones); the results do not depend on it, to the last bit.  ``sort``: renumber the
+        flowing grains along a Hilbert curve at each rebuild, for memory locality (default:
+        on for shear cells of at least ``SORT_MIN_GRAINS`` grains, off for smaller ones, whose
+        data fit in cache anyway, and for the free cell, whose tests follow grains by index).
+        """
         check_choice("integrator", integrator, tuple(INTEGRATORS))
         self.skin = check_number("skin", skin, 0.0, 2.0, lo_open=True)
         self.dt_fraction = check_number("dt_fraction", dt_fraction, 0.0, 0.2, lo_open=True)
@@ -58,7 +97,12 @@ class Simulation:
         else:
             W, wp = walls
         self.st, self.W, self.wp = state, W, wp
+        self.threads = resolve_threads(threads, state.n_flow)
+        if sort is None:
+            sort = cell.kind in ("planar", "annular") and state.n_flow >= SORT_MIN_GRAINS
+        self.sort = bool(sort)
         self.nl = NeighborList(state.n, self.skin)
+        self._scratch = None
         self.acc = np.zeros(N_ACC)
         self.step = 0
         self._resume = False
@@ -66,9 +110,25 @@ class Simulation:
         self._prime_forces()
 
     def rebuild(self):
+        """Wrap into the cell, renumber along the Hilbert curve (``sort``), rebuild the list."""
         st = self.st
         self.cell.wrap(st, self.W)
-        self.nl.build(st.x, st.y, st.rad, st.body, self.p)
+        perm = None
+        nf = st.n_flow
+        if self.sort and nf > 1:
+            order = np.argsort(spatial_keys(st.x, st.y, nf, SORT_SPACING), kind="stable")
+            if np.any(order != np.arange(nf)):
+                perm = np.concatenate([order, np.arange(nf, st.n)])
+                st.permute(perm)
+        nl = self.nl
+        threaded = self.threads > 1
+        nl.build(st.x, st.y, st.rad, st.body, self.p, inv_m=st.inv_m, perm=perm,
+                 columns=threaded)
+        if threaded:
+            cap = nl.capacity
+            if self._scratch is None or self._scratch[0].shape[0] != cap:
+                self._scratch = (np.zeros(cap), np.zeros(cap), np.zeros(cap),
+                                 np.zeros(st.n), np.zeros(st.n), np.zeros(st.n))
 
     def _prime_forces(self):
         """Forces (and accelerations) of the initial state, without moving."""
@@ -85,17 +145,41 @@ class Simulation:
         st.ay[:] = st.fy * st.inv_m + np.where(flow, self.p[P_GY], 0.0)
         st.aw[:] = st.tq * st.inv_i
 
+    def compute_forces(self):
+        """One force evaluation at the current state, as a step does it (updates history)."""
+        from ngf.dem.contact import list_forces_threaded
+
+        st, nl = self.st, self.nl
+        if self.threads > 1:
+            import numba
+
+            numba.set_num_threads(self.threads)
+            return list_forces_threaded(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr,
+                                        nl.img, nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, st.fx,
+                                        st.fy, st.tq, self.p, nl.cstart, nl.cpair,
+                                        *self._scratch)
+        return list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img,
+                           nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, self.p)
+
     def advance(self, nsteps):
         """Advance exactly ``nsteps`` whole steps, rebuilding the list as needed."""
         st, nl = self.st, self.nl
         left = int(nsteps)
+        if self.threads > 1:
+            import numba
+
+            numba.set_num_threads(self.threads)
         while left > 0:
-            done, status = advance(
-                self.integ, left, self._resume,
-                st.x, st.y, st.vx, st.vy, st.w, st.ax, st.ay, st.aw, st.bx, st.by, st.bw,
-                st.fx, st.fy, st.tq, st.rad, st.inv_m, st.inv_i, st.ranges,
-                nl.start, nl.nbr, nl.img, nl.hist, nl.fn, nl.ft, nl.xref, nl.yref,
-                self.p, self.W, self.wp, self.acc)
+            nl = self.nl
+            args = (self.integ, left, self._resume,
+                    st.x, st.y, st.vx, st.vy, st.w, st.ax, st.ay, st.aw, st.bx, st.by, st.bw,
+                    st.fx, st.fy, st.tq, st.rad, st.inv_m, st.inv_i, st.ranges,
+                    nl.start, nl.nbr, nl.img, nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, nl.xref,
+                    nl.yref, self.p, self.W, self.wp, self.acc)
+            if self.threads > 1:
+                done, status = advance_threaded(*args, nl.cstart, nl.cpair, *self._scratch)
+            else:
+                done, status = advance(*args)
             left -= done
             self.step += done
             self._resume = status == REBUILD
@@ -133,7 +217,7 @@ def schedule(cell, dt):
 
 
 def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFAULT_SKIN,
-        progress=False, sim=None):
+        progress=False, sim=None, threads=1):
     """Run the whole protocol (SPEC §5) and return an ``xarray.Dataset``.
 
     Parameters
@@ -151,11 +235,14 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
         Verlet-list skin [d].
     progress : bool
         Show a progress bar (grain-steps/s, ETA) on stderr.
+    threads : int or "auto"
+        Threads of the engine (results are the same to the last bit whatever the number);
+        "auto": one thread below ``AUTO_THREADS_MIN_GRAINS`` grains, else every core.
     """
     from ngf.dem.output import RunRecorder
 
     sim = sim or Simulation(cell, material, seed=seed, integrator=integrator,
-                            dt_fraction=dt_fraction, skin=skin)
+                            dt_fraction=dt_fraction, skin=skin, threads=threads)
     sch = schedule(cell, sim.dt)
     rec = RunRecorder(sim, sch)
     nf = sim.st.n_flow

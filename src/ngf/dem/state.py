@@ -34,12 +34,15 @@ class State:
     fx: np.ndarray = field(default=None)
     fy: np.ndarray = field(default=None)
     tq: np.ndarray = field(default=None)
+    gid: np.ndarray = field(default=None)   # grain number at the start (grains are renumbered)
 
     def __post_init__(self):
         n = self.x.shape[0]
         for name in ("ax", "ay", "aw", "bx", "by", "bw", "fx", "fy", "tq"):
             if getattr(self, name) is None:
                 setattr(self, name, np.zeros(n))
+        if self.gid is None:
+            self.gid = np.arange(n, dtype=np.int64)
         flow = self.body == 0
         self.inv_m = np.where(flow, 1.0 / np.where(flow, self.mass, 1.0), 0.0)
         inertia = self.mass * (2.0 * self.rad_final) ** 2 / 8.0   # solid disk m d²/8
@@ -48,6 +51,15 @@ class State:
     @property
     def n(self):
         return self.x.shape[0]
+
+    def permute(self, perm):
+        """Renumber the grains in place: new grain i is old grain perm[i] (every per-grain
+        array, accelerations and Gear derivatives included).  perm must keep the wall
+        grains in their blocks (flowing first, then wall 1, then wall 2)."""
+        n = self.n
+        for name, a in vars(self).items():
+            if name != "ranges" and isinstance(a, np.ndarray) and a.shape == (n,):
+                a[:] = a[perm]
 
     @property
     def n_flow(self):

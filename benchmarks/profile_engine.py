@@ -1,0 +1,98 @@
+"""Where one DEM step spends its time: a breakdown of the engine's work.
+
+    python benchmarks/profile_engine.py [--cell planar|annular] [--R 100] [--gap 50 --width 50]
+                                        [--integrator verlet] [--steps 5000]
+
+Prepares the dense sheared cell of ``ngf bench``, then times, on that state:
+the whole step (``Simulation.advance``), the pair forces alone, the wall kinematics and
+loads, the Verlet-list check, one list rebuild (wrap + cell list + CSR list + history
+carry-over + spatial sort), and a snapshot of the sampler.  The integration is the rest.
+Prints one JSON object (seconds per step of each part and its share of a step).
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import time
+
+import numpy as np
+
+
+def timed(fn, repeat):
+    fn()
+    t0 = time.perf_counter()
+    for _ in range(repeat):
+        fn()
+    return (time.perf_counter() - t0) / repeat
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cell", default="planar")
+    ap.add_argument("--R", type=float, default=100.0)
+    ap.add_argument("--gap", type=float, default=50.0)
+    ap.add_argument("--width", type=float, default=50.0)
+    ap.add_argument("--V", type=float, default=None)
+    ap.add_argument("--integrator", default="verlet")
+    ap.add_argument("--steps", type=int, default=5000)
+    ap.add_argument("--warmup", type=float, default=5.0)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--sort", type=int, default=None, help="1/0: force the Hilbert renumbering on/off")
+    a = ap.parse_args()
+
+    from ngf.benchmark import make_cell, prepare, set_integrator
+    from ngf.dem.contact import P_GEOM
+    from ngf.dem.integrators import _over_skin
+    from ngf.dem.output import RunRecorder
+    from ngf.dem.run import schedule
+    from ngf.dem.walls import move_walls, wall_loads
+    from ngf.material import Material
+
+    cell = make_cell(a.cell, gap=a.gap, width=a.width, R=a.R, V=a.V)
+    sim = prepare(cell, Material(), warmup=a.warmup, threads=a.threads,
+                  sort=None if a.sort is None else bool(a.sort))
+    set_integrator(sim, a.integrator)
+    sim.advance(200)
+    st, nl = sim.st, sim.nl
+    b0 = nl.builds
+    t0 = time.perf_counter()
+    sim.advance(a.steps)
+    t_step = (time.perf_counter() - t0) / a.steps
+    builds = nl.builds - b0
+    steps_per_build = a.steps / max(builds, 1)
+
+    s2 = copy.deepcopy(sim)
+    st2, nl2 = s2.st, s2.nl
+    rep = max(50, a.steps // 10)
+    t_forces = timed(lambda: s2.compute_forces(), rep)
+    geom = int(s2.p[P_GEOM])
+    W = s2.W.copy()
+    t_walls = timed(lambda: (move_walls(geom, st2.x, st2.y, st2.vx, st2.vy, st2.w, st2.ranges, W,
+                                        s2.wp, 0.0),
+                             wall_loads(geom, st2.x, st2.y, st2.fx, st2.fy, st2.ranges, W)), rep)
+    lim2 = (0.5 * s2.skin) ** 2
+    t_check = timed(lambda: _over_skin(st2.x, st2.y, nl2.xref, nl2.yref, lim2), rep)
+    t_build = timed(lambda: s2.rebuild(), 20)
+    rec = RunRecorder(s2, schedule(s2.cell, s2.dt))
+    rec.record()
+    t_snap = timed(lambda: rec.snapshot(), 20)
+    per_step = {
+        "pair_forces": t_forces,
+        "walls": t_walls,
+        "list_check": t_check,
+        "rebuild (amortised)": t_build / steps_per_build,
+    }
+    per_step["integration (rest)"] = t_step - sum(per_step.values())
+    out = {"cell": a.cell, "n_grains": st.n_flow, "integrator": a.integrator, "threads": sim.threads, "sort": sim.sort,
+           "pairs_in_list": int(nl.npairs), "contacts": int(np.count_nonzero(nl.fn[:nl.npairs])),
+           "steps_per_rebuild": steps_per_build, "step_s": t_step,
+           "grain_steps_per_s": st.n_flow / t_step, "rebuild_s": t_build,
+           "snapshot_s": t_snap,
+           "per_step_s": per_step,
+           "share": {k: v / t_step for k, v in per_step.items()}}
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
