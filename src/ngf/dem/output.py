@@ -127,6 +127,7 @@ class RunRecorder:
         cls = AnnularSampler if cell.kind == "annular" else PlanarSampler
         self.sampler = cls(sim, cell.n_blocks, cell.n_snapshots)
         self.series = []
+        self.grow_end = 0          # step at which the grains reached full size
 
     def record(self):
         sim = self.sim
@@ -181,7 +182,7 @@ class RunRecorder:
         attrs.update({"steps": int(n_steps), "n_grains": int(st.n_flow), "n_wall_grains": int(st.n - st.n_flow),
                       "wall_time_s": float(wall_time),
                       "grain_steps_per_s": float(st.n_flow * n_steps / wall_time) if wall_time > 0 else float("nan"),
-                      "neighbor_rebuilds": int(sim.nl.builds)})
+                      "neighbor_rebuilds": int(sim.nl.builds), "growth_end_step": int(self.grow_end)})
         ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
         win = ds["t"].values > sch_t0(self.sch, sim.dt)
         if cell.kind == "annular":
@@ -210,7 +211,8 @@ def run_attrs(sim):
     a = {"ngf_version": __version__, "units": "d = 1 (mean diameter), m = 1 (mean mass), P_w = 1",
          "d": 1.0, "m": 1.0, "P_w": float(getattr(sim.cell, "P_w", 1.0)),
          "seed": int(sim.seed), "integrator": sim.integrator, "dt_fraction": sim.dt_fraction,
-         "dt": sim.dt, "skin": sim.skin, "contact_time": sim.material.contact_time}
+         "dt": sim.dt, "skin": sim.skin, "contact_time": sim.material.contact_time,
+         "threads": int(getattr(sim, "threads", 1))}
     a.update(sim.material.as_attrs())
     a.update(sim.cell.as_attrs())
     return a

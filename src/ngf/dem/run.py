@@ -5,8 +5,12 @@ for as many steps as fit before the next event, and handles the events:
 
 * ``REBUILD`` (some grain moved more than skin/2): wrap positions into the cell,
   rebuild the Verlet list (carrying tangential history), resume the step;
-* growth (preparation): the contact radii grow from ``grow_fraction`` to 1
-  over ``grow_time`` in 50 stages, a rebuild after each;
+* growth (preparation): the contact radii grow from ``grow_fraction`` to 1 in
+  50 stages of ``grow_time``/50 each, a rebuild after each; a stage grows the
+  radii only while the pressure on the controlled wall is below P_w, so the
+  packing is brought to the wall pressure without the overshoot (and the
+  wall's slow return, at most P_w d/g_p) that a fixed growth rate causes; it
+  is completed at the end of the transient at the latest;
 * record: every ``record_interval`` steps the wall state and the wall loads
   averaged since the last record go into the time series;
 * snapshot: ``n_snapshots`` evenly over the averaging window; each one is
@@ -255,20 +259,26 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
     t0 = time.perf_counter()
     events = _events(sch)
     grow_every = max(1, sch["n_grow"] // GROW_STAGES) if sch["n_grow"] else 0
+    f = cell.grow_fraction
+    scale = f if grow_every else 1.0
     try:
         for target, kind in events:
             while sim.step < target:
                 nxt = target
-                if grow_every and sim.step < sch["n_grow"]:
+                if scale < 1.0:
                     nxt = min(nxt, (sim.step // grow_every + 1) * grow_every)
                 before = sim.step
                 sim.advance(nxt - sim.step)
                 if bar is not None:
                     bar.update((sim.step - before) * nf)
-                if grow_every and sim.step <= sch["n_grow"]:
-                    f = cell.grow_fraction
-                    scale = f + (1 - f) * min(1.0, sim.step / sch["n_grow"])
+                if scale < 1.0 and sim.step % grow_every == 0:
+                    if sim.step >= sch["n_steady"]:
+                        scale = 1.0
+                    elif cell.wall_pressure(sim.W) < cell.P_w:
+                        scale = min(1.0, scale + (1.0 - f) / GROW_STAGES)
                     sim.set_contact_radii(scale)
+                    if scale >= 1.0:
+                        rec.grow_end = sim.step
             if kind == "record":
                 rec.record()
             else:

@@ -17,7 +17,7 @@ import numpy as np
 
 from ngf.dem.contact import GEOM_ANNULAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
-from ngf.dem.walls import N_W, N_WP, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_R, WP_VW
+from ngf.dem.walls import N_W, N_WP, W_P2, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_R, WP_VW
 from ngf.errors import ParameterError, check_number
 
 WALL_RADIUS = 1.0
@@ -185,6 +185,10 @@ class AnnularCell:
         ao = self.wall_angles(self.Ro)
         st.x[b:c] = W[W_Y] * np.cos(ao)
         st.y[b:c] = W[W_Y] * np.sin(ao)
+
+    def wall_pressure(self, W):
+        """Outward radial load per arc length on the outer wall, from the last force evaluation."""
+        return W[W_P2] / (W[W_Y] * self.theta)
 
     def wall_position(self, W):
         return W[W_Y]

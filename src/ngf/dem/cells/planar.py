@@ -17,7 +17,7 @@ import numpy as np
 
 from ngf.dem.contact import GEOM_PLANAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
-from ngf.dem.walls import N_W, N_WP, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_VW
+from ngf.dem.walls import N_W, N_WP, W_F2Y, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_VW
 from ngf.errors import ParameterError, check_number
 
 WALL_RADIUS = 1.0
@@ -171,6 +171,10 @@ class PlanarCell:
         a, b = st.ranges[1], st.ranges[2]
         x0 = (np.arange(b - a) + 0.5) * (L / (b - a))
         st.x[a:b] = np.mod(x0 + W[W_X], L)
+
+    def wall_pressure(self, W):
+        """Normal load per length on the top wall, from the last force evaluation."""
+        return W[W_F2Y] / self.width
 
     def wall_position(self, W):
         return W[W_Y]
