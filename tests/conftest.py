@@ -19,3 +19,14 @@ def make_sim(x, y, vx, vy, w, r, material, integrator="verlet", dt_fraction=0.01
 @pytest.fixture
 def sim_factory():
     return make_sim
+
+
+# counts of hostile-input cases tried, printed in the terminal summary
+HOSTILE_COUNTS = {}
+
+
+def pytest_terminal_summary(terminalreporter):
+    if HOSTILE_COUNTS:
+        terminalreporter.write_sep("-", "hostile input cases tried")
+        for k, v in sorted(HOSTILE_COUNTS.items()):
+            terminalreporter.write_line(f"{k}: {v}")

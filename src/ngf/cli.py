@@ -2,8 +2,9 @@
 
 Each sub-command lives in a module of :mod:`ngf.commands` that defines
 ``register(subparsers)``; the module list below is the whole table of commands.
-Errors in the input (:class:`ngf.errors.ParameterError`) print one line on
-stderr and exit with status 2.
+Errors in the input (:class:`ngf.errors.ParameterError`) and failures to read
+or write files (``OSError``) print one line on stderr and exit with status 2;
+an interrupt exits with 130.  Argument-syntax errors exit 2 through argparse.
 """
 from __future__ import annotations
 
@@ -57,6 +58,10 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("ngf: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:      # a full disk, a read-only folder, a vanished file: one line, exit 2
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        print(f"ngf: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
     return 0 if rc is None else int(rc)
 
 
