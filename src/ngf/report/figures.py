@@ -21,6 +21,20 @@ def _save(fig, path):
     _plt().close(fig)
 
 
+def _ngf(prof, loc, A):
+    """The NGF solution of one annulus with the calibrated A, or None if it cannot be drawn."""
+    from ngf.continuum import solve_annular
+    from ngf.errors import ParameterError
+
+    if loc is None or not A or not (prof["mu_wall"] > 0) or not np.isfinite(prof["Ro"]):
+        return None
+    try:
+        sol = solve_annular(R=prof["R"], Ro=prof["Ro"], mu_wall=prof["mu_wall"], rheology=loc, A=A)
+    except ParameterError:
+        return None
+    return sol if sol.success else None
+
+
 def planar_mu_I(results, extras, path):
     """Figs. 3/4: planar μ–I points with the Eq. 5 fit, linear and semilog axes."""
     from ngf.published import local_rheology
@@ -56,8 +70,6 @@ def planar_mu_I(results, extras, path):
 
 def ngf_vs_dem(res, ex, path):
     """Fig. 5: NGF μ–I curves of the annuli with the calibrated A against the DEM points."""
-    from ngf.continuum import solve_annular
-
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4.3))
     Ig = np.logspace(-6, 0, 300)
@@ -70,8 +82,8 @@ def ngf_vs_dem(res, ex, path):
     for k, (prof, summ) in enumerate(zip(ex["profiles"], res["annular"])):
         c = f"C{k + 1}"
         ax.plot(prof["I"], prof["mu"], ".", ms=3, color=c, label=f"annulus R = {summ['R']:g}")
-        if loc is not None and A:
-            sol = solve_annular(R=prof["R"], Ro=prof["Ro"], mu_wall=prof["mu_wall"], rheology=loc, A=A)
+        sol = _ngf(prof, loc, A)
+        if sol is not None:
             ok = sol.I > 1e-7
             ax.plot(sol.I[ok], sol.mu[ok], "-", color=c, lw=1.2)
     lo, hi = 5e-4, 5e-2
@@ -124,13 +136,14 @@ def summary_vs_mu_surf(results, path):
 
 def velocity_profiles(res, ex, path):
     """Velocity profiles: planar v_x(y)/V and annular v_θ(r) (DEM and NGF)."""
-    from ngf.continuum import solve_annular
-
     plt = _plt()
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
     for k, (pt, ds) in enumerate(ex["planar"]):
         y = ds["y"].values
-        v = np.nanmean(ds["v_x"].values, axis=0)
+        with np.errstate(invalid="ignore"):
+            vb = ds["v_x"].values
+            cnt = np.isfinite(vb).sum(axis=0)
+            v = np.where(cnt > 0, np.nansum(vb, axis=0) / np.maximum(cnt, 1), np.nan)
         ok = np.isfinite(v)
         axs[0].plot(y[ok], v[ok] / pt["V"], "-", lw=1, color=f"C{k % 10}", label=f"V = {pt['V']:g}")
     axs[0].set_xlabel("y [d]")
@@ -141,8 +154,8 @@ def velocity_profiles(res, ex, path):
     for k, (prof, pr) in enumerate(zip(ex["profiles"], ex["radial"])):
         c = f"C{k + 1}"
         axs[1].plot(pr["r"] - prof["R"], pr["v_theta"], "-", color=c, lw=1, label=f"DEM R = {prof['R']:g}")
-        if loc is not None and A:
-            sol = solve_annular(R=prof["R"], Ro=prof["Ro"], mu_wall=prof["mu_wall"], rheology=loc, A=A)
+        sol = _ngf(prof, loc, A)
+        if sol is not None:
             axs[1].plot(sol.r - prof["R"], sol.v, "--", color=c, lw=1)
     axs[1].set_yscale("log")
     axs[1].set_ylim(1e-5, 10)
