@@ -28,6 +28,22 @@ def add_run_args(p):
     g.add_argument("--out", required=True, help="output NetCDF file")
     g.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     g.add_argument("--quiet", action="store_true", help="no progress bar")
+    g.add_argument("--threads", default="auto",
+                   help="engine threads: a number, or 'auto' (default): one below 8,000 grains, "
+                        "every core above; the results do not depend on it")
+
+
+def threads_from(value):
+    """The --threads value: 'auto' or a positive integer."""
+    if str(value).strip().lower() == "auto":
+        return "auto"
+    try:
+        t = int(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"threads = {value!r}: expected a positive integer or 'auto'") from None
+    if t < 1:
+        raise ParameterError(f"threads = {value!r}: expected a positive integer or 'auto'")
+    return t
 
 
 def material_from(args):

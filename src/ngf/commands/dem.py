@@ -1,7 +1,8 @@
 """``ngf dem planar|annular``: one DEM run of a shear cell, written to one NetCDF file."""
 from __future__ import annotations
 
-from ngf.commands.common import add_material_args, add_run_args, check_out, emit, material_from
+from ngf.commands.common import (add_material_args, add_run_args, check_out, emit, material_from,
+                                 threads_from)
 
 
 def register(sub):
@@ -49,7 +50,8 @@ def run_annular(args):
                        n_snapshots=args.n_snapshots, n_blocks=args.n_blocks)
     out = check_out(args.out)
     sim = Simulation(cell, mat, seed=args.seed, integrator=args.integrator,
-                     dt_fraction=args.dt_fraction, skin=args.skin)
+                     dt_fraction=args.dt_fraction, skin=args.skin,
+                     threads=threads_from(args.threads))
     ds = run(cell, mat, sim=sim, progress=not args.quiet)
     write_dataset(ds, out)
     pr = radial_profiles(ds)
@@ -77,7 +79,8 @@ def run_planar(args):
                       n_blocks=args.n_blocks, exclude=args.exclude)
     out = check_out(args.out)
     sim = Simulation(cell, mat, seed=args.seed, integrator=args.integrator,
-                     dt_fraction=args.dt_fraction, skin=args.skin)
+                     dt_fraction=args.dt_fraction, skin=args.skin,
+                     threads=threads_from(args.threads))
     ds = run(cell, mat, sim=sim, progress=not args.quiet)
     write_dataset(ds, out)
     v = lambda k: float(ds[k].values)  # noqa: E731
