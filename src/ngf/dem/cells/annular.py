@@ -107,7 +107,7 @@ class AnnularCell:
         return self.Ro_factor * self.R
 
     def as_attrs(self, prefix="cell_"):
-        a = {prefix + k: v for k, v in asdict(self).items()}
+        a = {prefix + k: (int(v) if isinstance(v, bool) else v) for k, v in asdict(self).items()}
         a[prefix + "kind"] = self.kind
         a[prefix + "theta"] = self.theta
         a[prefix + "wall_radius"] = WALL_RADIUS

@@ -95,7 +95,7 @@ class PlanarCell:
                                  f"(allowed range [0, {self.gap / 2 - 2 * self.dy:.3g}))")
 
     def as_attrs(self, prefix="cell_"):
-        a = {prefix + k: v for k, v in asdict(self).items()}
+        a = {prefix + k: (int(v) if isinstance(v, bool) else v) for k, v in asdict(self).items()}
         a[prefix + "kind"] = self.kind
         a[prefix + "wall_radius"] = WALL_RADIUS
         return a
