@@ -26,7 +26,7 @@ Interval: bootstrap over the DEM block averages.  With per-block arrays
 ``mu_blocks`` and ``I_blocks`` (shape ``(n_blocks, n_r)``) each replicate
 resamples the blocks of every profile with replacement, averages them, and
 refits; without blocks it resamples the selected points.  The interval is
-``A -/+ t s`` from the spread ``s`` of the replicate fits with a small-sample
+``A exp(-/+ t s)`` from the spread ``s`` of ln A over the replicate fits with a small-sample
 (Student t, ``n_blocks - 1`` degrees of freedom) correction, or optionally the
 percentile interval (see :func:`fit_A`).  The random stream is
 ``numpy.random.default_rng(seed)``: same inputs and seed, same result.
@@ -224,10 +224,15 @@ def _interval(A, boots, level, method, n_units):
     from scipy.stats import t as student_t
 
     # resampling n units with replacement gives a variance (n-1)/n of the true one,
-    # and n units carry n - 1 degrees of freedom
-    se = float(np.std(boots, ddof=1)) * math.sqrt(n_units / (n_units - 1))
+    # and n units carry n - 1 degrees of freedom.  The spread is taken in ln A (the
+    # variable of the minimisation), so the interval stays positive however noisy
+    # the data; for small spreads it is A -/+ t s as in linear terms.
+    boots = boots[boots > 0]
+    if boots.size < 2:
+        return (math.nan, math.nan)
+    se = float(np.std(np.log(boots), ddof=1)) * math.sqrt(n_units / (n_units - 1))
     half = float(student_t.ppf((1 + level) / 2, n_units - 1)) * se
-    return (A - half, A + half)
+    return (A * math.exp(-half), A * math.exp(half))
 
 
 def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=(0.05, 5.0),
@@ -268,8 +273,8 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
     xatol : float, optional
         Tolerance on ``ln A`` of the bounded minimisation.
     interval_method : {"t", "percentile"}, optional
-        ``"t"`` (default): ``A -/+ t_{n-1} s_boot sqrt(n/(n-1))`` with ``s_boot``
-        the standard deviation of the replicate fits and ``n`` the number of
+        ``"t"`` (default): ``A exp(-/+ t_{n-1} s_boot sqrt(n/(n-1)))`` with ``s_boot``
+        the standard deviation of ln A over the replicate fits and ``n`` the number of
         resampled units (blocks; the fewest over the profiles).  This corrects
         the known under-coverage of the bootstrap with few blocks (8 in the
         paper's protocol: the plain percentile interval covers about 89 %
