@@ -55,9 +55,12 @@ def planar_mu_I(results, extras, path):
                 ax.plot(Ig, ex["local"].mu(Ig), "-", color=c, lw=1)
             if res.get("paper"):
                 ax.plot(Ig, local_rheology(res["mu_surf"]).mu(Ig), ":", color=c, lw=1)
+    top = max([0.6] + [p["mu"] + 0.05 for r in results for p in r["planar"] if p["mu"] is not None])
     axs[0].set_xlim(0, 0.25)
     axs[1].set_xscale("log")
     axs[1].set_xlim(1e-4, 1)
+    for ax in axs:
+        ax.set_ylim(0.0, top)
     for ax in axs:
         ax.set_xlabel("I")
         ax.set_ylabel("μ")
