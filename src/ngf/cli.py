@@ -4,6 +4,7 @@ Each sub-command lives in a module of :mod:`ngf.commands` that defines
 ``register(subparsers)``; the module list below is the whole table of commands.
 Errors in the input (:class:`ngf.errors.ParameterError`) and failures to read
 or write files (``OSError``) print one line on stderr and exit with status 2;
+a run stopped by a numerical health check (:mod:`ngf.dem.health`) exits with 3;
 an interrupt exits with 130.  Argument-syntax errors exit 2 through argparse.
 """
 from __future__ import annotations
@@ -13,6 +14,7 @@ import importlib
 import sys
 
 from ngf import __version__
+from ngf.dem.health import NumericalError
 from ngf.errors import ParameterError
 
 COMMAND_MODULES = [
@@ -58,6 +60,9 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("ngf: interrupted", file=sys.stderr)
         return 130
+    except NumericalError as exc:   # the run became unphysical: say where, write nothing
+        print(f"ngf: error: {exc}", file=sys.stderr)
+        return 3
     except OSError as exc:      # a full disk, a read-only folder, a vanished file: one line, exit 2
         where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
         print(f"ngf: error: {where}{exc.strerror or exc}", file=sys.stderr)

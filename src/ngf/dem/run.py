@@ -110,6 +110,9 @@ class Simulation:
         self.acc = np.zeros(N_ACC)
         self.step = 0
         self._resume = False
+        from ngf.dem.health import check_time_step
+
+        check_time_step(self)
         self.rebuild()
         self._prime_forces()
 
@@ -261,6 +264,9 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
     grow_every = max(1, sch["n_grow"] // GROW_STAGES) if sch["n_grow"] else 0
     f = cell.grow_fraction
     scale = f if grow_every else 1.0
+    from ngf.dem.health import check as check_health
+
+    wall0 = cell.wall_position(sim.W)
     try:
         for target, kind in events:
             while sim.step < target:
@@ -279,6 +285,7 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
                     sim.set_contact_radii(scale)
                     if scale >= 1.0:
                         rec.grow_end = sim.step
+            check_health(sim, wall0)      # stop a broken run before it records anything
             if kind == "record":
                 rec.record()
             else:
