@@ -43,7 +43,7 @@ def test_one_and_two_threads_agree_bitwise(cell, integrator):
 def test_run_with_two_threads_gives_the_same_dataset():
     from ngf.dem import run
 
-    cell = PlanarCell(V=1.0, gap=10, width=10, travel_steady=2, travel_average=2, n_snapshots=8,
+    cell = PlanarCell(V=1.0, gap=10, width=10, travel_steady=4, travel_average=4, n_snapshots=16,
                       n_blocks=4, exclude=2)
     a = run(cell, Material(), seed=2, threads=1)
     b = run(cell, Material(), seed=2, threads=2)

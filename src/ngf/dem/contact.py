@@ -351,50 +351,67 @@ def list_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, 
 
 @nb.njit(cache=True, parallel=True)
 def list_forces_threaded(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out,
-                         ft_out, fx, fy, tq, p, cstart, cpair, pgx, pgy, ptq, rfx, rfy, rtq):
+                         ft_out, fx, fy, tq, p, cstart, colpos, col, row):
     """:func:`list_forces` with threads, the same numbers bit for bit.
 
-    ``cstart, cpair``: the transposed list (:func:`ngf.dem.neighbors.column_index`);
-    ``pgx, pgy, ptq`` (per pair) and ``rfx, rfy, rtq`` (per grain) are scratch.
+    ``cstart, colpos``: the transposed list (:func:`ngf.dem.neighbors.column_index`);
+    ``col`` (slots × 3: the reaction of each pair on b, in column order) and ``row``
+    (grains × 3: row sums) are scratch.
     """
     n = x.shape[0]
     geom = int(p[P_GEOM])
     ncontact = 0
     for a in nb.prange(n):
-        xa = x[a]
-        ya = y[a]
-        vxa = vx[a]
-        vya = vy[a]
-        wa = w[a]
-        ra = rad[a]
-        fxa = 0.0
-        fya = 0.0
-        tqa = 0.0
-        for k in range(start[a], start[a + 1]):
-            ok, gx, gy, ta, gbx, gby, tb = list_pair(
-                k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
-                fn_out, ft_out, geom, p)
-            if ok:
-                ncontact += 1
-                fxa += gx
-                fya += gy
-                tqa += ta
-            pgx[k] = gbx
-            pgy[k] = gby
-            ptq[k] = tb
-        rfx[a] = fxa
-        rfy[a] = fya
-        rtq[a] = tqa
+        ncontact += row_forces(a, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist,
+                               fn_out, ft_out, geom, p, colpos, col, row)
     for i in nb.prange(n):
-        gx = 0.0
-        gy = 0.0
-        gt = 0.0
-        for q in range(cstart[i], cstart[i + 1]):
-            k = cpair[q]
-            gx -= pgx[k]
-            gy -= pgy[k]
-            gt += ptq[k]
-        fx[i] = gx + rfx[i]
-        fy[i] = gy + rfy[i]
-        tq[i] = gt + rtq[i]
+        gather_column(i, cstart, col, row, fx, fy, tq)
     return ncontact
+
+
+@nb.njit(cache=True, inline="always")
+def row_forces(a, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out, geom,
+               p, colpos, col, row):
+    """Row a of the list: reactions on b into their column slots, the row sum into row[a]."""
+    xa = x[a]
+    ya = y[a]
+    vxa = vx[a]
+    vya = vy[a]
+    wa = w[a]
+    ra = rad[a]
+    fxa = 0.0
+    fya = 0.0
+    tqa = 0.0
+    nc = 0
+    for k in range(start[a], start[a + 1]):
+        ok, gx, gy, ta, gbx, gby, tb = list_pair(
+            k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
+            fn_out, ft_out, geom, p)
+        if ok:
+            nc += 1
+            fxa += gx
+            fya += gy
+            tqa += ta
+        q = colpos[k]
+        col[q, 0] = gbx
+        col[q, 1] = gby
+        col[q, 2] = tb
+    row[a, 0] = fxa
+    row[a, 1] = fya
+    row[a, 2] = tqa
+    return nc
+
+
+@nb.njit(cache=True, inline="always")
+def gather_column(i, cstart, col, row, fx, fy, tq):
+    """Force on grain i: its column's reactions in increasing pair order, then its row sum."""
+    sx = 0.0
+    sy = 0.0
+    st = 0.0
+    for q in range(cstart[i], cstart[i + 1]):
+        sx -= col[q, 0]
+        sy -= col[q, 1]
+        st += col[q, 2]
+    fx[i] = sx + row[i, 0]
+    fy[i] = sy + row[i, 1]
+    tq[i] = st + row[i, 2]

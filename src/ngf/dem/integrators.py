@@ -31,7 +31,8 @@ from __future__ import annotations
 
 import numba as nb
 
-from ngf.dem.contact import P_DT, P_GEOM, P_GX, P_GY, P_SKIN, list_forces, list_pair
+from ngf.dem.contact import (P_DT, P_GEOM, P_GX, P_GY, P_SKIN, gather_column, list_forces,
+                             row_forces)
 from ngf.dem.walls import W_F1X, move_walls, wall_loads
 
 VERLET = 0
@@ -169,7 +170,7 @@ def advance_threaded(integ, nsteps, start_at_forces,
                      x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
                      rad, inv_m, inv_i, ranges,
                      start, nbr, img, rsum, gnp, hist, fn, ft, xref, yref,
-                     p, W, wp, acc, cstart, cpair, pgx, pgy, ptq, rfx, rfy, rtq):
+                     p, W, wp, acc, cstart, colpos, col, row):
     """:func:`advance` with threads (same arguments, plus the transposed list and scratch).
 
     Two parallel regions per step: (1) the rows of the list (pair forces, row sums);
@@ -224,45 +225,13 @@ def advance_threaded(integ, nsteps, start_at_forces,
         # (1) rows of the list
         nc = 0
         for a in nb.prange(n):
-            xa = x[a]
-            ya = y[a]
-            vxa = vx[a]
-            vya = vy[a]
-            wa = w[a]
-            ra = rad[a]
-            fxa = 0.0
-            fya = 0.0
-            tqa = 0.0
-            for k in range(start[a], start[a + 1]):
-                ok, ga, gb, ta, gbx, gby, tb = list_pair(
-                    k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp,
-                    hist, fn, ft, geom, p)
-                if ok:
-                    nc += 1
-                    fxa += ga
-                    fya += gb
-                    tqa += ta
-                pgx[k] = gbx
-                pgy[k] = gby
-                ptq[k] = tb
-            rfx[a] = fxa
-            rfy[a] = fya
-            rtq[a] = tqa
+            nc += row_forces(a, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft,
+                             geom, p, colpos, col, row)
         # (2) per grain: column gather, integration, next drift
         more = done + 1 < nsteps
         over = 0
         for i in nb.prange(n):
-            sx = 0.0
-            sy = 0.0
-            st = 0.0
-            for q in range(cstart[i], cstart[i + 1]):
-                k = cpair[q]
-                sx -= pgx[k]
-                sy -= pgy[k]
-                st += ptq[k]
-            fx[i] = sx + rfx[i]
-            fy[i] = sy + rfy[i]
-            tq[i] = st + rtq[i]
+            gather_column(i, cstart, col, row, fx, fy, tq)
             if i < nf:
                 if integ == VERLET:
                     _verlet_kick(i, hdt, gx, gy, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i)

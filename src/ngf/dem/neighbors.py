@@ -238,11 +238,12 @@ def pair_constants(start, nbr, rad, inv_m, p, rsum, gnp):
 
 
 @nb.njit(cache=True)
-def column_index(start, nbr, n, cstart, cpair):
-    """Transpose of the half list: for grain b, the pairs k with nbr[k] = b, in increasing k.
+def column_index(start, nbr, n, cstart, colpos):
+    """Transpose of the half list: grain b's column holds the pairs k with nbr[k] = b, in
+    increasing k, at the slots cstart[b] … cstart[b+1]; ``colpos[k]`` is the slot of pair k.
 
-    Lets the threaded force kernel gather the reactions on b in the same order as the
-    serial kernel scatters them.
+    The threaded force kernel writes the reaction of pair k on b to slot colpos[k] and each
+    grain reads its column in order: the order in which the serial kernel adds them up.
     """
     npairs = start[n]
     for i in range(n + 1):
@@ -254,7 +255,7 @@ def column_index(start, nbr, n, cstart, cpair):
     fill = cstart[:-1].copy()
     for k in range(npairs):
         b = nbr[k]
-        cpair[fill[b]] = k
+        colpos[k] = fill[b]
         fill[b] += 1
 
 
@@ -317,7 +318,7 @@ class NeighborList:
 
     Attributes ``start, nbr, img, hist, fn, ft`` are the arrays the kernels use;
     ``rsum, gn`` per-pair constants (r_a + r_b, damping g_n) when the list was built
-    with the inverse masses; ``cstart, cpair`` the transposed list (threaded kernels);
+    with the inverse masses; ``cstart, colpos`` the transposed list (threaded kernels);
     ``xref, yref`` the positions at the last build; ``builds`` counts rebuilds.
     """
 
@@ -332,7 +333,7 @@ class NeighborList:
         self.xref = np.zeros(n)
         self.yref = np.zeros(n)
         self.cstart = np.zeros(n + 1, np.int64)
-        self.cpair = np.zeros(0, np.int64)
+        self.colpos = np.zeros(0, np.int64)
 
     def _alloc(self, cap):
         self.nbr = np.zeros(cap, np.int64)
@@ -382,9 +383,9 @@ class NeighborList:
         if inv_m is not None:
             pair_constants(start, nbr, rad, inv_m, p, self.rsum, self.gn)
         if columns:
-            if self.cpair.shape[0] != nbr.shape[0]:
-                self.cpair = np.zeros(nbr.shape[0], np.int64)
-            column_index(start, nbr, self.n, self.cstart, self.cpair)
+            if self.colpos.shape[0] != nbr.shape[0]:
+                self.colpos = np.zeros(nbr.shape[0], np.int64)
+            column_index(start, nbr, self.n, self.cstart, self.colpos)
         self.npairs = need
         self.builds += 1
         self.xref[:] = x

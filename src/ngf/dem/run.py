@@ -134,8 +134,7 @@ class Simulation:
         if threaded:
             cap = nl.capacity
             if self._scratch is None or self._scratch[0].shape[0] != cap:
-                self._scratch = (np.zeros(cap), np.zeros(cap), np.zeros(cap),
-                                 np.zeros(st.n), np.zeros(st.n), np.zeros(st.n))
+                self._scratch = (np.zeros((cap, 3)), np.zeros((st.n, 3)))
 
     def _prime_forces(self):
         """Forces (and accelerations) of the initial state, without moving."""
@@ -163,7 +162,7 @@ class Simulation:
             numba.set_num_threads(self.threads)
             return list_forces_threaded(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr,
                                         nl.img, nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, st.fx,
-                                        st.fy, st.tq, self.p, nl.cstart, nl.cpair,
+                                        st.fy, st.tq, self.p, nl.cstart, nl.colpos,
                                         *self._scratch)
         return list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img,
                            nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, self.p)
@@ -184,7 +183,7 @@ class Simulation:
                     nl.start, nl.nbr, nl.img, nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, nl.xref,
                     nl.yref, self.p, self.W, self.wp, self.acc)
             if self.threads > 1:
-                done, status = advance_threaded(*args, nl.cstart, nl.cpair, *self._scratch)
+                done, status = advance_threaded(*args, nl.cstart, nl.colpos, *self._scratch)
             else:
                 done, status = advance(*args)
             left -= done
