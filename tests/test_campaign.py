@@ -66,7 +66,7 @@ def test_end_to_end_writes_every_output(done, tiny):
 def test_second_invocation_runs_nothing(done, tiny, monkeypatch):
     import ngf.campaign.execute as ex
 
-    def boom(spec):
+    def boom(*a):
         raise AssertionError("simulated although cached")
     monkeypatch.setattr(ex, "simulate", boom)
     results = run_campaign(tiny, done, workers=1, progress=False)
@@ -77,7 +77,7 @@ def test_second_invocation_runs_nothing(done, tiny, monkeypatch):
 def test_report_rebuilds_without_simulating(done, monkeypatch, capsys):
     import ngf.campaign.execute as ex
 
-    monkeypatch.setattr(ex, "simulate", lambda spec: (_ for _ in ()).throw(AssertionError("simulated")))
+    monkeypatch.setattr(ex, "simulate", lambda *a: (_ for _ in ()).throw(AssertionError("simulated")))
     before = (done / "table2.csv").read_text()
     (done / "table2.csv").unlink()
     assert cli(["report", str(done)]) == 0

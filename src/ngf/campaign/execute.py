@@ -36,14 +36,23 @@ def estimated_cost(spec):
     return cell.n_grains(mat) * schedule(cell, dt)["n_total"]
 
 
-def simulate(spec):
-    """Run one specification; return the sealed Dataset (called in workers)."""
+def simulate(spec, checkpoint=None):
+    """Run one specification; return the sealed Dataset (called in workers).
+
+    With ``checkpoint`` (local execution) the run checkpoints there every minute and
+    resumes from it, so a killed campaign loses minutes of a long run, not the run.
+    """
     from ngf.dem import run
 
     mat, cell = build(spec)
     ds = run(cell, mat, seed=spec["seed"], integrator=spec["integrator"],
-             dt_fraction=spec["dt_fraction"], skin=spec["skin"])
+             dt_fraction=spec["dt_fraction"], skin=spec["skin"],
+             checkpoint=checkpoint, checkpoint_every=60.0, resume=checkpoint is not None)
     return seal(ds, spec)
+
+
+def _ckpt(folder, spec):
+    return str(run_path(folder, spec)) + ".ckpt"
 
 
 def parse_scheduler(address):
@@ -119,7 +128,7 @@ def execute(specs, folder, workers=None, scheduler=None, progress=True):
             if workers <= 1:
                 for i in todo:
                     log.info("running %s", run_path(folder, specs[i]).name)
-                    finish(i, simulate(specs[i]))
+                    finish(i, simulate(specs[i], _ckpt(folder, specs[i])))
             else:
                 _run_pool(specs, todo, workers, finish, folder)
     finally:
@@ -138,7 +147,7 @@ def _run_pool(specs, todo, workers, finish, folder):
         futs = {}
         for i in todo:
             log.info("submitting %s", run_path(folder, specs[i]).name)
-            futs[ex.submit(simulate, specs[i])] = i
+            futs[ex.submit(simulate, specs[i], _ckpt(folder, specs[i]))] = i
         pending = set(futs)
         try:
             while pending:

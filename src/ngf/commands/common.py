@@ -28,6 +28,10 @@ def add_run_args(p):
     g.add_argument("--out", required=True, help="output NetCDF file")
     g.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     g.add_argument("--quiet", action="store_true", help="no progress bar")
+    g.add_argument("--resume", action="store_true",
+                   help="continue from the checkpoint OUT.ckpt if there is one (bitwise the same result)")
+    g.add_argument("--checkpoint-every", type=float, default=60.0,
+                   help="seconds of wall time between checkpoints in OUT.ckpt (default 60; also on SIGINT/SIGTERM)")
     g.add_argument("--threads", default="auto",
                    help="engine threads: a number, or 'auto' (default): one below 8,000 grains, "
                         "every core above; the results do not depend on it")

@@ -28,6 +28,17 @@ def register(sub):
     p.set_defaults(func=lambda a: p.print_help() or 2)
 
 
+def run_with_checkpoints(cell, mat, args, out):
+    """Run the protocol with checkpoints in OUT.ckpt (resumed with --resume)."""
+    from ngf.dem import run
+    from ngf.errors import check_number
+
+    every = check_number("checkpoint_every", args.checkpoint_every, 0.0, 1e7)
+    return run(cell, mat, seed=args.seed, integrator=args.integrator, dt_fraction=args.dt_fraction,
+               skin=args.skin, threads=threads_from(args.threads), progress=not args.quiet,
+               checkpoint=str(out) + ".ckpt", checkpoint_every=every, resume=args.resume)
+
+
 def _finite(v):
     import math
 
@@ -40,7 +51,6 @@ def _list(a):
 
 def run_annular(args):
     from ngf.dem import AnnularCell, run
-    from ngf.dem.run import Simulation
     from ngf.io import write_dataset
     from ngf.measure import radial_profiles
 
@@ -49,10 +59,7 @@ def run_annular(args):
                        travel_steady=args.travel_steady, travel_average=args.travel_average,
                        n_snapshots=args.n_snapshots, n_blocks=args.n_blocks)
     out = check_out(args.out)
-    sim = Simulation(cell, mat, seed=args.seed, integrator=args.integrator,
-                     dt_fraction=args.dt_fraction, skin=args.skin,
-                     threads=threads_from(args.threads))
-    ds = run(cell, mat, sim=sim, progress=not args.quiet)
+    ds = run_with_checkpoints(cell, mat, args, out)
     write_dataset(ds, out)
     pr = radial_profiles(ds)
     rec = {"S_w": pr["S_w"], "S_w_err": _finite(pr["S_w_err"]), "mu_wall": pr["mu_wall"],
@@ -70,7 +77,6 @@ def run_annular(args):
 
 def run_planar(args):
     from ngf.dem import PlanarCell, run
-    from ngf.dem.run import Simulation
     from ngf.io import write_dataset
 
     mat = material_from(args)
@@ -78,10 +84,7 @@ def run_planar(args):
                       travel_average=args.travel_average, n_snapshots=args.n_snapshots,
                       n_blocks=args.n_blocks, exclude=args.exclude)
     out = check_out(args.out)
-    sim = Simulation(cell, mat, seed=args.seed, integrator=args.integrator,
-                     dt_fraction=args.dt_fraction, skin=args.skin,
-                     threads=threads_from(args.threads))
-    ds = run(cell, mat, sim=sim, progress=not args.quiet)
+    ds = run_with_checkpoints(cell, mat, args, out)
     write_dataset(ds, out)
     v = lambda k: float(ds[k].values)  # noqa: E731
     rec = {"mu": v("bulk_mu"), "mu_err": v("bulk_mu_err"), "I": v("bulk_I"), "I_err": v("bulk_I_err"),

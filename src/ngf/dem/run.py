@@ -7,10 +7,13 @@ for as many steps as fit before the next event, and handles the events:
   rebuild the Verlet list (carrying tangential history), resume the step;
 * growth (preparation): the contact radii grow from ``grow_fraction`` to 1 in
   50 stages of ``grow_time``/50 each, a rebuild after each; a stage grows the
-  radii only while the pressure on the controlled wall is below P_w, so the
+  radii only while the pressure on the controlled wall, and the mean contact
+  pressure of the cell (:func:`contact_pressure`), are below P_w, so the
   packing is brought to the wall pressure without the overshoot (and the
-  wall's slow return, at most P_w d/g_p) that a fixed growth rate causes; it
-  is completed at the end of the transient at the latest;
+  wall's slow return, at most P_w d/g_p) that a fixed growth rate causes; a
+  stage lasts at least two contact times; if the transient ends first, growth
+  goes on regardless of the pressure (``growth_end_step`` in the output says
+  when it ended: after ``n_steady`` only in runs far too short to be physical);
 * record: every ``record_interval`` steps the wall state and the wall loads
   averaged since the last record go into the time series;
 * snapshot: ``n_snapshots`` evenly over the averaging window; each one is
@@ -210,6 +213,28 @@ class Simulation:
         return loads, nc
 
 
+def contact_pressure(sim):
+    """Mean contact pressure of the cell, (1/2A) Σ F_n |x_a − x_b| (the trace of the virial).
+
+    Used by the preparation: in a cell periodic along the flow a jammed band can carry load
+    across the period without touching the controlled wall, so the wall's pressure alone
+    would let the radii grow into deep overlaps.
+    """
+    st, nl, cell = sim.st, sim.nl, sim.cell
+    n = nl.npairs
+    if n == 0:
+        return 0.0
+    rows = np.repeat(np.arange(st.n), np.diff(nl.start))[:n]
+    virial = float(np.sum(nl.fn[:n] * (st.rad[rows] + st.rad[nl.nbr[:n]])))
+    if cell.kind == "planar":
+        area = cell.width * cell.wall_position(sim.W)
+    elif cell.kind == "annular":
+        area = 0.5 * cell.theta * (cell.wall_position(sim.W) ** 2 - cell.R ** 2)
+    else:
+        return 0.0
+    return virial / (2.0 * area)
+
+
 def schedule(cell, dt):
     """Steps of the transient, snapshot interval and growth for a cell and Δt."""
     t_steady = cell.travel_steady / cell.V
@@ -223,12 +248,12 @@ def schedule(cell, dt):
 
 
 def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFAULT_SKIN,
-        progress=False, sim=None, threads=1):
+        progress=False, sim=None, threads=1, checkpoint=None, checkpoint_every=60.0, resume=False):
     """Run the whole protocol (SPEC §5) and return an ``xarray.Dataset``.
 
     Parameters
     ----------
-    cell : PlanarCell
+    cell : PlanarCell or AnnularCell
         Geometry and protocol.
     material : Material
         Grain properties.
@@ -244,30 +269,54 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
     threads : int or "auto"
         Threads of the engine (results are the same to the last bit whatever the number);
         "auto": one thread below ``AUTO_THREADS_MIN_GRAINS`` grains, else every core.
+    checkpoint : path, optional
+        Write a checkpoint there every ``checkpoint_every`` seconds of wall time and on
+        SIGINT/SIGTERM (:mod:`ngf.dem.checkpoint`); it is removed when the run ends.
+    resume : bool
+        Continue from the newest good checkpoint at ``checkpoint`` if there is one.  The
+        result is bitwise identical to an uninterrupted run.
     """
+    from ngf.dem import checkpoint as ck
+    from ngf.dem.health import check as check_health
     from ngf.dem.output import RunRecorder
 
-    sim = sim or Simulation(cell, material, seed=seed, integrator=integrator,
-                            dt_fraction=dt_fraction, skin=skin, threads=threads)
-    sch = schedule(cell, sim.dt)
-    rec = RunRecorder(sim, sch)
+    key = None
+    loop = None
+    if checkpoint is not None:
+        key = ck.inputs_key(cell, material, seed, integrator, dt_fraction, skin)
+        if resume:
+            loop = ck.load(checkpoint, key)
+    if loop is not None:
+        sim, rec = loop["sim"], loop["rec"]
+        sch = rec.sch
+    else:
+        sim = sim or Simulation(cell, material, seed=seed, integrator=integrator,
+                                dt_fraction=dt_fraction, skin=skin, threads=threads)
+        sch = schedule(cell, sim.dt)
+        rec = RunRecorder(sim, sch)
+        f = cell.grow_fraction
+        loop = {"event": 0, "scale": f if sch["n_grow"] else 1.0, "wall0": cell.wall_position(sim.W),
+                "elapsed": 0.0}
     nf = sim.st.n_flow
+    stop = ck.StopRequest() if checkpoint is not None else None
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=sch["n_total"] * nf, unit="grain-step", unit_scale=True,
-                   dynamic_ncols=True, desc=f"{cell.kind} V={cell.V:g}", smoothing=0.1)
+        bar = tqdm(total=sch["n_total"] * nf, initial=sim.step * nf, unit="grain-step",
+                   unit_scale=True, dynamic_ncols=True, desc=f"{cell.kind} V={cell.V:g}",
+                   smoothing=0.1)
     t0 = time.perf_counter()
+    last_ck = t0
     events = _events(sch)
-    grow_every = max(1, sch["n_grow"] // GROW_STAGES) if sch["n_grow"] else 0
+    # a growth stage lasts at least two contact times, so that overlaps relax between stages
+    grow_every = max(sch["n_grow"] // GROW_STAGES, int(round(2.0 / sim.dt_fraction))) if sch["n_grow"] else 0
     f = cell.grow_fraction
-    scale = f if grow_every else 1.0
-    from ngf.dem.health import check as check_health
-
-    wall0 = cell.wall_position(sim.W)
+    scale = loop["scale"]
+    wall0 = loop["wall0"]
     try:
-        for target, kind in events:
+        for k in range(loop["event"], len(events)):
+            target, kind = events[k]
             while sim.step < target:
                 nxt = target
                 if scale < 1.0:
@@ -277,9 +326,10 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
                 if bar is not None:
                     bar.update((sim.step - before) * nf)
                 if scale < 1.0 and sim.step % grow_every == 0:
-                    if sim.step >= sch["n_steady"]:
-                        scale = 1.0
-                    elif cell.wall_pressure(sim.W) < cell.P_w:
+                    if sim.step >= sch["n_steady"] or (cell.wall_pressure(sim.W) < cell.P_w
+                                                       and contact_pressure(sim) < cell.P_w):
+                        # past the transient the growth goes on regardless of the pressure
+                        # (still stage by stage: a jump to full size would overlap deeply)
                         scale = min(1.0, scale + (1.0 - f) / GROW_STAGES)
                     sim.set_contact_radii(scale)
                     if scale >= 1.0:
@@ -290,11 +340,24 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
             else:
                 rec.record()
                 rec.snapshot()
+            if checkpoint is not None:
+                now = time.perf_counter()
+                if stop.requested or now - last_ck >= checkpoint_every:
+                    ck.save(checkpoint, key, {"sim": sim, "rec": rec, "event": k + 1, "scale": scale,
+                                              "wall0": wall0, "elapsed": loop["elapsed"] + now - t0})
+                    last_ck = now
+                if stop.requested:
+                    raise KeyboardInterrupt(f"stopped by signal {stop.requested}; checkpoint in {checkpoint}")
     finally:
+        if stop is not None:
+            stop.restore()
         if bar is not None:
             bar.close()
-    wall = time.perf_counter() - t0
-    return rec.dataset(wall_time=wall)
+    wall = loop["elapsed"] + time.perf_counter() - t0
+    ds = rec.dataset(wall_time=wall)
+    if checkpoint is not None:
+        ck.remove(checkpoint)
+    return ds
 
 
 def _events(sch):
