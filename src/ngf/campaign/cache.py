@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 #: bump when a change of the engine changes the numbers a run produces
-ENGINE_REVISION = 2
+ENGINE_REVISION = 3
 
 
 def canonical(spec):
