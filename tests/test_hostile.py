@@ -1,6 +1,7 @@
 """Hostile input (property-based): every bad input ends with one clear line, exit 2,
 no traceback, and no file left behind.  Counts are printed in the test summary."""
 import math
+import os
 import string
 
 import numpy as np
@@ -227,3 +228,23 @@ def test_output_parent_is_a_file(tmp_path, capsys):
         rc, err = run_cli(argv, capsys)
         count("output below a file")
         assert rc == 2 and len(err.strip().splitlines()) == 1, err
+
+
+@pytest.mark.parametrize("err", ["EACCES", "EROFS"])
+def test_read_only_output_folder(tmp_path, capsys, monkeypatch, err):
+    """A read-only folder or file system (simulated: the tests may run as root, for whom
+    permission bits do not apply): one line, exit 2, nothing left behind."""
+    import errno
+    import tempfile
+
+    code = getattr(errno, err)
+
+    def refuse(*a, **k):
+        raise OSError(code, os.strerror(code), str(tmp_path))
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    rc, msg = run_cli(["dem", "planar", "--V", "1", "--gap", "10", "--width", "10", "--exclude", "2",
+                       "--travel-steady", "1", "--travel-average", "1", "--n-snapshots", "8", "--n-blocks", "4",
+                       "--out", str(tmp_path / "run.nc"), "--quiet"], capsys)
+    count("read-only output folders")
+    assert rc == 2 and os.strerror(code) in msg and len(msg.strip().splitlines()) == 1, msg
+    assert list(tmp_path.iterdir()) == []
