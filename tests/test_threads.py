@@ -14,8 +14,9 @@ STATE = ("x", "y", "vx", "vy", "w", "ax", "ay", "aw", "bx", "by", "bw", "fx", "f
 
 
 def stepped(cell, integrator, threads, steps=1500, seed=1):
+    # blocks of 64 grains: several blocks, many pairs across them (the default is 1,024)
     sim = Simulation(cell, Material(mu_surf=0.4), seed=seed, integrator=integrator,
-                     threads=threads, sort=True)
+                     threads=threads, sort=True, block_grains=64)
     sim.advance(steps // 3)
     sim.set_contact_radii(0.9)      # a rebuild with new radii mid-run
     sim.advance(steps - steps // 3)
@@ -31,6 +32,7 @@ def test_one_and_two_threads_agree_bitwise(cell, integrator):
     b = stepped(cell, integrator, 2)
     assert a.threads == 1 and b.threads == 2
     assert a.nl.builds > 3 and a.nl.builds == b.nl.builds
+    assert len(a.blocks) > 2 and a.nl.nslots > 10
     for name in STATE:
         np.testing.assert_array_equal(getattr(a.st, name), getattr(b.st, name), err_msg=name)
     np.testing.assert_array_equal(a.W, b.W)
@@ -66,6 +68,26 @@ def test_sorting_renumbers_consistently():
                                    atol=1e-9, err_msg=name)
     nf = b.st.n_flow
     assert np.array_equal(b.st.body[:nf], np.zeros(nf)) and np.all(b.st.body[nf:] > 0)
+
+
+def test_one_block_is_the_plain_list_kernel():
+    """block_forces with one block gives list_forces' numbers exactly."""
+    from ngf.dem.contact import list_forces
+
+    cell = AnnularCell(R=10.0, sector=0.25, V=1.0)
+    sim = Simulation(cell, Material(mu_surf=0.4), seed=3, sort=True)
+    sim.advance(500)
+    assert len(sim.blocks) == 2
+    st, nl = sim.st, sim.nl
+    h = nl.hist.copy()
+    f = np.zeros((3, st.n))
+    list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,
+                h, nl.fn.copy(), nl.ft.copy(), f[0], f[1], f[2], sim.p)
+    sim.compute_forces()
+    np.testing.assert_array_equal(f[0], st.fx)
+    np.testing.assert_array_equal(f[1], st.fy)
+    np.testing.assert_array_equal(f[2], st.tq)
+    np.testing.assert_array_equal(h[:nl.npairs], nl.hist[:nl.npairs])
 
 
 def test_threads_parameter_is_checked():

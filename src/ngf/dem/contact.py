@@ -235,11 +235,13 @@ def all_pairs_forces(x, y, vx, vy, w, rad, inv_m, body, hist, fx, fy, tq, p):
 # The same law as :func:`contact_law`, arranged for speed: r_a + r_b and g_n come from the
 # per-pair constants of the list (``rsum``, ``gnp``, filled at each rebuild), the velocities
 # and spin of b are loaded only for touching pairs, and the periodic image is applied only
-# where the image code is not 0.  :func:`list_forces` is the serial kernel;
-# :func:`list_forces_threaded` computes the same numbers, bit for bit, with threads: rows
-# in parallel (pair forces stored per pair, row sums per grain), then each grain gathers
-# the reactions of its column of the list in increasing pair order — the order in which
-# the serial kernel scatters them — and adds its row sum last, as the serial kernel does.
+# where the image code is not 0.  :func:`list_forces` is the serial kernel.  The time loop
+# uses :func:`block_forces`: the grains (renumbered along a Hilbert curve) are cut into
+# fixed blocks of consecutive numbers; each block's rows add reactions on its own grains at
+# once and leave those on later blocks' grains in per-pair slots, gathered afterwards in
+# increasing pair order.  The blocks depend on the number of grains only, so
+# :func:`block_forces_threaded` (blocks on threads) gives the same numbers, bit for bit,
+# whatever the number of threads; with one block both are :func:`list_forces`.
 
 
 @nb.njit(cache=True, inline="always")
@@ -349,69 +351,99 @@ def list_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, 
     return ncontact
 
 
-@nb.njit(cache=True, parallel=True)
-def list_forces_threaded(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out,
-                         ft_out, fx, fy, tq, p, cstart, colpos, col, row):
-    """:func:`list_forces` with threads, the same numbers bit for bit.
-
-    ``cstart, colpos``: the transposed list (:func:`ngf.dem.neighbors.column_index`);
-    ``col`` (slots × 3: the reaction of each pair on b, in column order) and ``row``
-    (grains × 3: row sums) are scratch.
-    """
-    n = x.shape[0]
-    geom = int(p[P_GEOM])
-    ncontact = 0
-    for a in nb.prange(n):
-        ncontact += row_forces(a, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist,
-                               fn_out, ft_out, geom, p, colpos, col, row)
-    for i in nb.prange(n):
-        gather_column(i, cstart, col, row, fx, fy, tq)
-    return ncontact
-
-
 @nb.njit(cache=True, inline="always")
-def row_forces(a, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out, geom,
-               p, colpos, col, row):
-    """Row a of the list: reactions on b into their column slots, the row sum into row[a]."""
-    xa = x[a]
-    ya = y[a]
-    vxa = vx[a]
-    vya = vy[a]
-    wa = w[a]
-    ra = rad[a]
-    fxa = 0.0
-    fya = 0.0
-    tqa = 0.0
+def block_rows(j, bs, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out,
+               fx, fy, tq, geom, p, colpos, col):
+    """The rows of block j (grains bs[j] … bs[j+1]−1), as :func:`list_forces` does them.
+
+    Reactions on grains of the same block are added at once; those on grains of later blocks
+    go to their slot ``colpos[k]`` of ``col`` (zeros for open pairs), for :func:`gather_cross`.
+    Only this block's grains are written, so blocks can run in parallel.
+    """
+    lo = bs[j]
+    hi = bs[j + 1]
+    for i in range(lo, hi):
+        fx[i] = 0.0
+        fy[i] = 0.0
+        tq[i] = 0.0
     nc = 0
-    for k in range(start[a], start[a + 1]):
-        ok, gx, gy, ta, gbx, gby, tb = list_pair(
-            k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
-            fn_out, ft_out, geom, p)
-        if ok:
-            nc += 1
-            fxa += gx
-            fya += gy
-            tqa += ta
-        q = colpos[k]
-        col[q, 0] = gbx
-        col[q, 1] = gby
-        col[q, 2] = tb
-    row[a, 0] = fxa
-    row[a, 1] = fya
-    row[a, 2] = tqa
+    for a in range(lo, hi):
+        xa = x[a]
+        ya = y[a]
+        vxa = vx[a]
+        vya = vy[a]
+        wa = w[a]
+        ra = rad[a]
+        fxa = 0.0
+        fya = 0.0
+        tqa = 0.0
+        for k in range(start[a], start[a + 1]):
+            ok, gx, gy, ta, gbx, gby, tb = list_pair(
+                k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
+                fn_out, ft_out, geom, p)
+            b = nbr[k]
+            if ok:
+                nc += 1
+                fxa += gx
+                fya += gy
+                tqa += ta
+                if b < hi:
+                    fx[b] -= gbx
+                    fy[b] -= gby
+                    tq[b] += tb
+            if b >= hi:
+                q = colpos[k]
+                col[q, 0] = gbx
+                col[q, 1] = gby
+                col[q, 2] = tb
+        fx[a] += fxa
+        fy[a] += fya
+        tq[a] += tqa
     return nc
 
 
 @nb.njit(cache=True, inline="always")
-def gather_column(i, cstart, col, row, fx, fy, tq):
-    """Force on grain i: its column's reactions in increasing pair order, then its row sum."""
-    sx = 0.0
-    sy = 0.0
-    st = 0.0
+def gather_cross(i, cstart, col, fx, fy, tq):
+    """Add to grain i the reactions of the pairs from earlier blocks, in increasing pair order."""
+    sx = fx[i]
+    sy = fy[i]
+    st = tq[i]
     for q in range(cstart[i], cstart[i + 1]):
         sx -= col[q, 0]
         sy -= col[q, 1]
         st += col[q, 2]
-    fx[i] = sx + row[i, 0]
-    fy[i] = sy + row[i, 1]
-    tq[i] = st + row[i, 2]
+    fx[i] = sx
+    fy[i] = sy
+    tq[i] = st
+
+
+@nb.njit(cache=True)
+def block_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out,
+                 fx, fy, tq, p, bs, cstart, colpos, col):
+    """Forces in blocks of grains, serially: the numbers of :func:`block_forces_threaded`.
+
+    With one block this is :func:`list_forces` exactly.  The order of the additions on a
+    grain depends on the blocks (a function of the number of grains), never on the threads.
+    """
+    geom = int(p[P_GEOM])
+    nc = 0
+    for j in range(bs.shape[0] - 1):
+        nc += block_rows(j, bs, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out,
+                         ft_out, fx, fy, tq, geom, p, colpos, col)
+    for i in range(x.shape[0]):
+        gather_cross(i, cstart, col, fx, fy, tq)
+    return nc
+
+
+@nb.njit(cache=True, parallel=True)
+def block_forces_threaded(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out,
+                          ft_out, fx, fy, tq, p, bs, cstart, colpos, col):
+    """:func:`block_forces` with threads (blocks in parallel, then grains in parallel)."""
+    geom = int(p[P_GEOM])
+    nc = 0
+    for j in nb.prange(bs.shape[0] - 1):
+        nc += block_rows(j, bs, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out,
+                         ft_out, fx, fy, tq, geom, p, colpos, col)
+    for i in nb.prange(x.shape[0]):
+        gather_cross(i, cstart, col, fx, fy, tq)
+    return nc

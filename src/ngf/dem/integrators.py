@@ -31,8 +31,8 @@ from __future__ import annotations
 
 import numba as nb
 
-from ngf.dem.contact import (P_DT, P_GEOM, P_GX, P_GY, P_SKIN, gather_column, list_forces,
-                             row_forces)
+from ngf.dem.contact import (P_DT, P_GEOM, P_GX, P_GY, P_SKIN, block_forces, block_rows,
+                             gather_cross)
 from ngf.dem.walls import W_F1X, move_walls, wall_loads
 
 VERLET = 0
@@ -115,8 +115,11 @@ def advance(integ, nsteps, start_at_forces,
             x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
             rad, inv_m, inv_i, ranges,
             start, nbr, img, rsum, gnp, hist, fn, ft, xref, yref,
-            p, W, wp, acc):
-    """Advance the state by up to ``nsteps`` steps. Returns (steps_done, status)."""
+            p, W, wp, acc, bs, cstart, colpos, col):
+    """Advance the state by up to ``nsteps`` steps. Returns (steps_done, status).
+
+    ``bs, cstart, colpos, col``: the blocks of :func:`ngf.dem.contact.block_forces`.
+    """
     dt = p[P_DT]
     geom = int(p[P_GEOM])
     nf = ranges[0]
@@ -147,8 +150,8 @@ def advance(integ, nsteps, start_at_forces,
             if _over_skin(x, y, xref, yref, lim2):
                 return done, REBUILD
         resume = False
-        nc = list_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft,
-                         fx, fy, tq, p)
+        nc = block_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft,
+                          fx, fy, tq, p, bs, cstart, colpos, col)
         wall_loads(geom, x, y, fx, fy, ranges, W)
         if integ == VERLET:
             for i in range(nf):
@@ -170,13 +173,13 @@ def advance_threaded(integ, nsteps, start_at_forces,
                      x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
                      rad, inv_m, inv_i, ranges,
                      start, nbr, img, rsum, gnp, hist, fn, ft, xref, yref,
-                     p, W, wp, acc, cstart, colpos, col, row):
-    """:func:`advance` with threads (same arguments, plus the transposed list and scratch).
+                     p, W, wp, acc, bs, cstart, colpos, col):
+    """:func:`advance` with threads (the same arguments and numbers).
 
-    Two parallel regions per step: (1) the rows of the list (pair forces, row sums);
-    (2) per grain: gather its column, add its row sum, kick or correct it, and already
-    drift or predict it for the next step, checking its displacement.  Every grain goes
-    through the same operations as in :func:`advance`, so the numbers are the same.
+    Two parallel regions per step: (1) the blocks of rows; (2) per grain: the reactions
+    from earlier blocks, the kick or correction, and already the drift or prediction of
+    the next step with its displacement check.  Every grain goes through the same
+    operations as in :func:`advance`, so the numbers are the same, bit for bit.
     """
     dt = p[P_DT]
     geom = int(p[P_GEOM])
@@ -222,16 +225,16 @@ def advance_threaded(integ, nsteps, start_at_forces,
             if over > 0:
                 return done, REBUILD
         resume = False
-        # (1) rows of the list
+        # (1) blocks of rows
         nc = 0
-        for a in nb.prange(n):
-            nc += row_forces(a, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft,
-                             geom, p, colpos, col, row)
-        # (2) per grain: column gather, integration, next drift
+        for j in nb.prange(bs.shape[0] - 1):
+            nc += block_rows(j, bs, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn,
+                             ft, fx, fy, tq, geom, p, colpos, col)
+        # (2) per grain: reactions from earlier blocks, integration, next drift
         more = done + 1 < nsteps
         over = 0
         for i in nb.prange(n):
-            gather_column(i, cstart, col, row, fx, fy, tq)
+            gather_cross(i, cstart, col, fx, fy, tq)
             if i < nf:
                 if integ == VERLET:
                     _verlet_kick(i, hdt, gx, gy, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i)

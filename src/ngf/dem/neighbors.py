@@ -238,25 +238,36 @@ def pair_constants(start, nbr, rad, inv_m, p, rsum, gnp):
 
 
 @nb.njit(cache=True)
-def column_index(start, nbr, n, cstart, colpos):
-    """Transpose of the half list: grain b's column holds the pairs k with nbr[k] = b, in
-    increasing k, at the slots cstart[b] … cstart[b+1]; ``colpos[k]`` is the slot of pair k.
+def cross_index(start, nbr, bs, cstart, colpos):
+    """Slots of the pairs that cross blocks (row a in an earlier block than b).
 
-    The threaded force kernel writes the reaction of pair k on b to slot colpos[k] and each
-    grain reads its column in order: the order in which the serial kernel adds them up.
+    Grain b's slots are cstart[b] … cstart[b+1]−1, one per crossing pair with nbr[k] = b, in
+    increasing k; ``colpos[k]`` is the slot of pair k (−1 for a pair inside a block).
+    Returns the number of slots.
     """
-    npairs = start[n]
+    n = start.shape[0] - 1
     for i in range(n + 1):
         cstart[i] = 0
-    for k in range(npairs):
-        cstart[nbr[k] + 1] += 1
+    for j in range(bs.shape[0] - 1):
+        hi = bs[j + 1]
+        for a in range(bs[j], hi):
+            for k in range(start[a], start[a + 1]):
+                if nbr[k] >= hi:
+                    cstart[nbr[k] + 1] += 1
     for i in range(n):
         cstart[i + 1] += cstart[i]
     fill = cstart[:-1].copy()
-    for k in range(npairs):
-        b = nbr[k]
-        colpos[k] = fill[b]
-        fill[b] += 1
+    for j in range(bs.shape[0] - 1):
+        hi = bs[j + 1]
+        for a in range(bs[j], hi):
+            for k in range(start[a], start[a + 1]):
+                b = nbr[k]
+                if b >= hi:
+                    colpos[k] = fill[b]
+                    fill[b] += 1
+                else:
+                    colpos[k] = -1
+    return cstart[n]
 
 
 @nb.njit(cache=True)
@@ -318,7 +329,8 @@ class NeighborList:
 
     Attributes ``start, nbr, img, hist, fn, ft`` are the arrays the kernels use;
     ``rsum, gn`` per-pair constants (r_a + r_b, damping g_n) when the list was built
-    with the inverse masses; ``cstart, colpos`` the transposed list (threaded kernels);
+    with the inverse masses; ``bs, cstart, colpos`` the blocks of grains and the slots of the pairs that cross
+    them (:func:`cross_index`);
     ``xref, yref`` the positions at the last build; ``builds`` counts rebuilds.
     """
 
@@ -333,7 +345,9 @@ class NeighborList:
         self.xref = np.zeros(n)
         self.yref = np.zeros(n)
         self.cstart = np.zeros(n + 1, np.int64)
+        self.bs = np.array([0, n], np.int64)
         self.colpos = np.zeros(0, np.int64)
+        self.nslots = 0
 
     def _alloc(self, cap):
         self.nbr = np.zeros(cap, np.int64)
@@ -348,12 +362,13 @@ class NeighborList:
     def capacity(self):
         return self.nbr.shape[0]
 
-    def build(self, x, y, rad, body, p, inv_m=None, perm=None, columns=False):
+    def build(self, x, y, rad, body, p, inv_m=None, perm=None, blocks=None):
         """Rebuild from the current positions, carrying over tangential history.
 
         ``perm``: the grains were renumbered since the last build (new i = old perm[i]);
         history is carried by the old numbers.  ``inv_m``: also fill the per-pair
-        constants ``rsum, gn``.  ``columns``: also build the transposed list.
+        constants ``rsum, gn``.  ``blocks``: block boundaries (grain numbers, from 0 to n)
+        for :func:`ngf.dem.contact.block_forces`; also build the slots of crossing pairs.
         """
         old_start = self.start
         old_nbr = self.nbr
@@ -382,10 +397,11 @@ class NeighborList:
             self.gn = np.zeros(nbr.shape[0])
         if inv_m is not None:
             pair_constants(start, nbr, rad, inv_m, p, self.rsum, self.gn)
-        if columns:
+        if blocks is not None:
+            self.bs = np.ascontiguousarray(blocks, np.int64)
             if self.colpos.shape[0] != nbr.shape[0]:
                 self.colpos = np.zeros(nbr.shape[0], np.int64)
-            column_index(start, nbr, self.n, self.cstart, self.colpos)
+            self.nslots = cross_index(start, nbr, self.bs, self.cstart, self.colpos)
         self.npairs = need
         self.builds += 1
         self.xref[:] = x

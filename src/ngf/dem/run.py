@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from ngf.dem.contact import P_GX, P_GY, list_forces, pack_params
+from ngf.dem.contact import P_GX, P_GY, pack_params
 from ngf.dem.integrators import (ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance,
                                  advance_threaded)
 from ngf.dem.neighbors import NeighborList, spatial_keys
@@ -43,6 +43,8 @@ AUTO_THREADS_MIN_GRAINS = 8000
 SORT_SPACING = 1.0
 #: sort=None sorts cells of at least this many flowing grains (smaller ones fit in cache)
 SORT_MIN_GRAINS = 2000
+#: grains per block of the force kernel (ngf.dem.contact.block_forces); one block below
+BLOCK_GRAINS = 1024
 
 
 def available_cores():
@@ -78,7 +80,7 @@ class Simulation:
 
     def __init__(self, cell, material, seed=0, integrator="verlet", dt_fraction=0.01,
                  skin=DEFAULT_SKIN, state=None, walls=None, gravity=(0.0, 0.0), threads=1,
-                 sort=None):
+                 sort=None, block_grains=BLOCK_GRAINS):
         """``threads``: an int, or "auto" (one thread for small cells, every core for large
         ones); the results do not depend on it, to the last bit.  ``sort``: renumber the
         flowing grains along a Hilbert curve at each rebuild, for memory locality (default:
@@ -109,7 +111,9 @@ class Simulation:
             sort = cell.kind in ("planar", "annular") and state.n_flow >= SORT_MIN_GRAINS
         self.sort = bool(sort)
         self.nl = NeighborList(state.n, self.skin)
-        self._scratch = None
+        nb_ = max(1, state.n // int(block_grains))
+        self.blocks = np.array([j * state.n // nb_ for j in range(nb_ + 1)], np.int64)
+        self._col = np.zeros((0, 3))
         self.acc = np.zeros(N_ACC)
         self.step = 0
         self._resume = False
@@ -131,13 +135,10 @@ class Simulation:
                 perm = np.concatenate([order, np.arange(nf, st.n)])
                 st.permute(perm)
         nl = self.nl
-        threaded = self.threads > 1
         nl.build(st.x, st.y, st.rad, st.body, self.p, inv_m=st.inv_m, perm=perm,
-                 columns=threaded)
-        if threaded:
-            cap = nl.capacity
-            if self._scratch is None or self._scratch[0].shape[0] != cap:
-                self._scratch = (np.zeros((cap, 3)), np.zeros((st.n, 3)))
+                 blocks=self.blocks)
+        if self._col.shape[0] < nl.nslots:
+            self._col = np.zeros((int(nl.nslots * 1.25) + 16, 3))
 
     def _prime_forces(self):
         """Forces (and accelerations) of the initial state, without moving."""
@@ -156,19 +157,18 @@ class Simulation:
 
     def compute_forces(self):
         """One force evaluation at the current state, as a step does it (updates history)."""
-        from ngf.dem.contact import list_forces_threaded
+        from ngf.dem.contact import block_forces, block_forces_threaded
 
         st, nl = self.st, self.nl
+        args = (st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,
+                nl.hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, self.p, nl.bs, nl.cstart, nl.colpos,
+                self._col)
         if self.threads > 1:
             import numba
 
             numba.set_num_threads(self.threads)
-            return list_forces_threaded(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr,
-                                        nl.img, nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, st.fx,
-                                        st.fy, st.tq, self.p, nl.cstart, nl.colpos,
-                                        *self._scratch)
-        return list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img,
-                           nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, self.p)
+            return block_forces_threaded(*args)
+        return block_forces(*args)
 
     def advance(self, nsteps):
         """Advance exactly ``nsteps`` whole steps, rebuilding the list as needed."""
@@ -184,9 +184,10 @@ class Simulation:
                     st.x, st.y, st.vx, st.vy, st.w, st.ax, st.ay, st.aw, st.bx, st.by, st.bw,
                     st.fx, st.fy, st.tq, st.rad, st.inv_m, st.inv_i, st.ranges,
                     nl.start, nl.nbr, nl.img, nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, nl.xref,
-                    nl.yref, self.p, self.W, self.wp, self.acc)
+                    nl.yref, self.p, self.W, self.wp, self.acc, nl.bs, nl.cstart, nl.colpos,
+                    self._col)
             if self.threads > 1:
-                done, status = advance_threaded(*args, nl.cstart, nl.colpos, *self._scratch)
+                done, status = advance_threaded(*args)
             else:
                 done, status = advance(*args)
             left -= done
