@@ -4,9 +4,12 @@
                                         [--integrator verlet] [--steps 5000]
 
 Prepares the dense sheared cell of ``ngf bench``, then times, on that state:
-the whole step (``Simulation.advance``), the pair forces alone, the wall kinematics and
-loads, the Verlet-list check, one list rebuild (wrap + cell list + CSR list + history
-carry-over + spatial sort), and a snapshot of the sampler.  The integration is the rest.
+the whole step (``Simulation.advance``), the integration loops alone (the kick/drift or
+predictor/corrector loops of the step on the same arrays), the wall kinematics and loads,
+the Verlet-list check, one list rebuild (wrap + Hilbert renumbering + cell list + CSR list
++ history carry-over + per-pair constants + block slots), and a snapshot of the sampler.
+The pair forces are the rest of the step (timing them alone on a frozen state is
+misleading: the contacts then all slide and the branch pattern is not the real one).
 Prints one JSON object (seconds per step of each part and its share of a step).
 """
 from __future__ import annotations
@@ -16,8 +19,38 @@ import copy
 import json
 import time
 
+import numba as nb
 import numpy as np
 
+from ngf.dem.integrators import _gear_correct, _gear_predict, _verlet_kick
+
+
+@nb.njit
+def integration_only(integ, nsteps, nf, dt, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
+                     inv_m, inv_i):
+    """The integration loops of one step of advance(), without forces (timing only)."""
+    hdt = 0.5 * dt
+    dt2 = 0.5 * dt * dt
+    dt3 = dt * dt * dt / 6.0
+    c0 = dt2 / 6.0
+    c1 = 5.0 / 6.0 * hdt
+    c3 = 1.0 / dt
+    for _ in range(nsteps):
+        if integ == 0:
+            for i in range(nf):
+                vx[i] += hdt * ax[i]
+                vy[i] += hdt * ay[i]
+                w[i] += hdt * aw[i]
+                x[i] += dt * vx[i]
+                y[i] += dt * vy[i]
+            for i in range(nf):
+                _verlet_kick(i, hdt, 0.0, 0.0, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i)
+        else:
+            for i in range(nf):
+                _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw)
+            for i in range(nf):
+                _gear_correct(i, c0, c1, c3, 0.0, 0.0, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
+                              fx, fy, tq, inv_m, inv_i)
 
 def timed(fn, repeat):
     fn()
@@ -65,7 +98,13 @@ def main():
     s2 = copy.deepcopy(sim)
     st2, nl2 = s2.st, s2.nl
     rep = max(50, a.steps // 10)
-    t_forces = timed(lambda: s2.compute_forces(), rep)
+    t_forces_frozen = timed(lambda: s2.compute_forces(), rep)
+    s3 = copy.deepcopy(sim)
+    a3 = s3.st
+    t_integ = timed(lambda: integration_only(s3.integ, 10, a3.n_flow, s3.dt, a3.x, a3.y, a3.vx,
+                                             a3.vy, a3.w, a3.ax, a3.ay, a3.aw, a3.bx, a3.by,
+                                             a3.bw, a3.fx * 0, a3.fy * 0, a3.tq * 0, a3.inv_m,
+                                             a3.inv_i), rep // 10 + 1) / 10
     geom = int(s2.p[P_GEOM])
     W = s2.W.copy()
     t_walls = timed(lambda: (move_walls(geom, st2.x, st2.y, st2.vx, st2.vy, st2.w, st2.ranges, W,
@@ -78,17 +117,17 @@ def main():
     rec.record()
     t_snap = timed(lambda: rec.snapshot(), 20)
     per_step = {
-        "pair_forces": t_forces,
+        "integration": t_integ,
         "walls": t_walls,
         "list_check": t_check,
         "rebuild (amortised)": t_build / steps_per_build,
     }
-    per_step["integration (rest)"] = t_step - sum(per_step.values())
+    per_step["pair_forces (rest)"] = t_step - sum(per_step.values())
     out = {"cell": a.cell, "n_grains": st.n_flow, "integrator": a.integrator, "threads": sim.threads, "sort": sim.sort,
            "pairs_in_list": int(nl.npairs), "contacts": int(np.count_nonzero(nl.fn[:nl.npairs])),
            "steps_per_rebuild": steps_per_build, "step_s": t_step,
            "grain_steps_per_s": st.n_flow / t_step, "rebuild_s": t_build,
-           "snapshot_s": t_snap,
+           "snapshot_s": t_snap, "pair_forces_frozen_state_s": t_forces_frozen,
            "per_step_s": per_step,
            "share": {k: v / t_step for k, v in per_step.items()}}
     print(json.dumps(out, indent=1))

@@ -34,7 +34,7 @@ def add_run_args(p):
                    help="seconds of wall time between checkpoints in OUT.ckpt (default 60; also on SIGINT/SIGTERM)")
     g.add_argument("--threads", default="auto",
                    help="engine threads: a number, or 'auto' (default): one below 8,000 grains, "
-                        "every core above; the results do not depend on it")
+                        "the idle cores above; the results do not depend on it")
 
 
 def threads_from(value):

@@ -37,7 +37,8 @@ from ngf.errors import ParameterError, check_choice, check_number
 
 DEFAULT_SKIN = 0.3
 GROW_STAGES = 50
-#: threads="auto" uses one thread below this many grains (threads do not pay there)
+#: threads="auto" uses one thread below this many grains (threads do not pay there), and
+#: above it the cores that are idle (see idle_cores)
 AUTO_THREADS_MIN_GRAINS = 8000
 #: grid spacing [d] of the Hilbert-curve order the grains are sorted into at each rebuild
 SORT_SPACING = 1.0
@@ -56,6 +57,23 @@ def available_cores():
         return os.cpu_count() or 1
 
 
+def idle_cores():
+    """Cores not busy with other work now (from the 1-minute load average), at least 1.
+
+    A threaded step waits for all its threads twice per step: on a core that another
+    process holds, a thread can wait a whole scheduler tick, and the step then runs many
+    times slower than on one thread.  So "auto" takes only the cores that look idle.
+    """
+    import os
+
+    cores = available_cores()
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):   # pragma: no cover - not Unix
+        return cores
+    return max(1, min(cores, int(cores - load + 0.5)))
+
+
 def resolve_threads(threads, n_grains):
     """The number of threads for ``threads`` (an int ≥ 1, or "auto") and a cell of n_grains."""
     import numba
@@ -64,7 +82,7 @@ def resolve_threads(threads, n_grains):
     if threads is None or threads == "auto":
         if n_grains < AUTO_THREADS_MIN_GRAINS:
             return 1
-        return max(1, min(top, available_cores()))
+        return max(1, min(top, idle_cores()))
     t = check_number("threads", threads, 1, 4096, integer=True)
     if t > top:
         raise ParameterError(f"threads = {threads!r}: at most {top} on this machine "
