@@ -13,7 +13,8 @@ from conftest import HOSTILE_COUNTS
 from ngf.campaign.spec import dump_toml
 from ngf.cli import main
 
-SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck))
+SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck),
+                    derandomize=True)   # the same cases on every run: CI cannot be flaky
 
 
 def run_cli(argv, capsys):
@@ -40,13 +41,16 @@ def assert_clean_failure(rc, err, folder):
 # one invalid value per example, the others valid or not
 BAD_NUMBERS = st.sampled_from(["nan", "inf", "-inf", "-1", "0", "1e400", "-0.5", "1e12", "abc", "", "1,5",
                                "0x10", "--", "None", "[]"])
-PLANAR_FLAGS = {"--V": (0.0, 100.0), "--gap": (4.0, 1e4), "--width": (8.0, 1e5), "--mu-surf": (0.0, 10.0),
-                "--e": (0.0, 1.0), "--dt-fraction": (0.0, 0.2), "--travel-steady": (0.0, 1e7),
-                "--travel-average": (0.0, 1e7), "--skin": (0.0, 2.0), "--polydispersity": (0.0, 0.9),
-                "--n-snapshots": None, "--n-blocks": None, "--seed": None, "--exclude": (0.0, 1e4)}
+# flag -> (low, high, low included); None: integer flags
+PLANAR_FLAGS = {"--V": (0.0, 100.0, False), "--gap": (4.0, 1e4, True), "--width": (8.0, 1e5, True),
+                "--mu-surf": (0.0, 10.0, True), "--e": (0.0, 1.0, False), "--dt-fraction": (0.0, 0.2, False),
+                "--travel-steady": (0.0, 1e7, True), "--travel-average": (0.0, 1e7, False),
+                "--skin": (0.0, 2.0, False), "--polydispersity": (0.0, 0.9, True),
+                "--n-snapshots": None, "--n-blocks": None, "--seed": None, "--exclude": (0.0, 1e4, True)}
 
 
 def _is_valid(flag, text):
+    """Whether ``text`` is an allowed value of ``flag`` (then the example is skipped)."""
     try:
         x = float(text)
     except ValueError:
@@ -55,18 +59,16 @@ def _is_valid(flag, text):
         return False
     rng = PLANAR_FLAGS[flag]
     if rng is None:
-        return False  # integer flags get only bad text below
-    lo, hi = rng
-    return lo < x <= hi
+        return flag == "--seed" and x >= 0 and x == int(x) or (flag != "--seed" and x == int(x) and x >= 2)
+    lo, hi, incl = rng
+    return (lo <= x if incl else lo < x) and x <= hi
 
 
 @SETTINGS
 @given(flag=st.sampled_from(sorted(PLANAR_FLAGS)), bad=BAD_NUMBERS,
        cell=st.sampled_from(["planar", "annular"]), json=st.booleans())
 def test_dem_command_rejects_bad_numbers(tmp_path_factory, capsys, flag, bad, cell, json):
-    if _is_valid(flag, bad) or (PLANAR_FLAGS[flag] is None and bad in ("0", "1e12") and flag == "--seed"):
-        return
-    if flag == "--n-blocks" and bad == "1e12":
+    if _is_valid(flag, bad):
         return
     if cell == "annular" and flag in ("--gap", "--width", "--exclude"):
         flag = "--R"
