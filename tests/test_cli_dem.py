@@ -93,3 +93,37 @@ def test_entry_point_runs():
     r = subprocess.run([sys.executable, "-m", "ngf.cli", "dem", "planar", "--V", "0", "--out", "x.nc"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "V = 0.0" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_annular_json_and_file(tmp_path, capsys):
+    out = tmp_path / "ann.nc"
+    rc = main(["dem", "annular", "--R", "10", "--sector", "0.25", "--V", "1", "--travel-steady", "8",
+               "--travel-average", "4", "--n-snapshots", "8", "--n-blocks", "4", "--out", str(out),
+               "--quiet", "--json"])
+    assert rc == 0
+    rec = json.loads(capsys.readouterr().out)
+    for k in ("S_w", "mu_wall", "R", "Ro", "n_grains", "steps", "grain_steps_per_s", "out",
+              "r", "v_theta", "mu", "I", "P", "phi"):
+        assert k in rec, k
+    assert rec["R"] == 10.0 and rec["mu_wall"] == rec["S_w"] and len(rec["r"]) == len(rec["v_theta"]) > 100
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    for v in ("v_theta", "sigma_rr", "sigma_tt", "sigma_rt", "phi", "block_torque", "Ro", "inner_torque",
+              "outer_pressure", "S_w"):
+        assert v in ds, v
+    assert ds.attrs["cell_kind"] == "annular" and ds.attrs["cell_R"] == 10.0
+    ds.close()
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--R", "3"], "R = 3.0"),
+    (["--R", "10"], "sector = None"),
+    (["--R", "10", "--sector", "0.02"], "fewer than 2 wall grains"),
+    (["--R", "25", "--sector", "0.03"], "sector = 0.03: the arc"),
+    (["--R", "25", "--sector", "0.3"], "sector = 0.3"),
+])
+def test_annular_bad_geometry(tmp_path, capsys, args, needle):
+    out = tmp_path / "a.nc"
+    assert cli(["dem", "annular", *args, "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err, err
+    assert not out.exists()
