@@ -73,5 +73,20 @@ def check_writable(path, name="out"):
     return path
 
 
+def check_folder_writable(path, name="out"):
+    """Raise ParameterError early if the folder ``path`` cannot be created or written."""
+    from ngf.errors import ParameterError
+
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ParameterError(f"{name} = {str(path)!r}: exists and is not a folder")
+    probe = path
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK):
+        raise ParameterError(f"{name} = {str(path)!r}: {str(probe)!r} is not a writable folder")
+    return path
+
+
 def version_attrs():
     return {"ngf_version": __version__}

@@ -52,17 +52,9 @@ def register(sub):
 
 
 def _check_out(out):
-    import os
+    from ngf.io import check_folder_writable
 
-    path = Path(out)
-    if path.exists() and not path.is_dir():
-        raise ParameterError(f"out = {str(out)!r}: exists and is not a folder")
-    probe = path
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK):
-        raise ParameterError(f"out = {str(out)!r}: {str(probe)!r} is not a writable folder")
-    return path
+    return check_folder_writable(out)
 
 
 def _validate(args):

@@ -41,17 +41,9 @@ def _campaign(args):
 
 
 def _out_folder(path):
-    import os
+    from ngf.io import check_folder_writable
 
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise ParameterError(f"out = {str(path)!r}: exists and is not a folder")
-    probe = p
-    while not probe.exists():
-        probe = probe.parent
-    if not os.access(probe, os.W_OK):
-        raise ParameterError(f"out = {str(path)!r}: not writable")
-    return p
+    return check_folder_writable(path)
 
 
 def reproduce(args):
