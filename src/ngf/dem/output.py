@@ -15,35 +15,49 @@ from ngf.dem.walls import W_F1X, W_F1Y, W_F2X, W_F2Y, W_VY, W_X, W_Y
 from ngf.measure.profiles import grain_stress, radial_sums, strip_profiles
 
 
-class PlanarSampler:
-    """Chord-weighted profiles across the gap, summed per block."""
+class _BlockSampler:
+    """What both samplers share: the block of each snapshot and the grain stresses."""
 
     def __init__(self, sim, n_blocks, n_snapshots):
         self.sim = sim
         self.n_blocks = n_blocks
         self.n_snapshots = n_snapshots
         self.count = 0
-        self.yg = None
         self.sums = None
-        self.wall_y = np.zeros(n_blocks)
         self.nsnap = np.zeros(n_blocks)
+
+    def _next(self):
+        """(block of this snapshot, per-grain stress); blocks as even as possible."""
+        sim = self.sim
+        st, nl = sim.st, sim.nl
+        b = self.count * self.n_blocks // self.n_snapshots
+        sig = grain_stress(st.x, st.y, st.rad, st.rad_final, nl.start, nl.nbr, nl.img, nl.fn,
+                           nl.ft, sim.p)
+        self.nsnap[b] += 1
+        self.count += 1
+        return b, sig
+
+
+class PlanarSampler(_BlockSampler):
+    """Chord-weighted profiles across the gap, summed per block."""
+
+    def __init__(self, sim, n_blocks, n_snapshots):
+        super().__init__(sim, n_blocks, n_snapshots)
+        self.yg = None
+        self.wall_y = np.zeros(n_blocks)
 
     def snapshot(self, loads=None):
         sim = self.sim
-        st, nl = sim.st, sim.nl
+        st = sim.st
         if self.yg is None:
             h = sim.cell.dy
             top = 1.25 * sim.W[W_Y] + 2.0
             self.yg = np.arange(0.0, top + h, h)
             self.sums = np.zeros((self.n_blocks, 7, self.yg.size))
-        b = self.count * self.n_blocks // self.n_snapshots   # blocks as even as possible
-        sig = grain_stress(st.x, st.y, st.rad, st.rad_final, nl.start, nl.nbr, nl.img, nl.fn,
-                           nl.ft, sim.p)
+        b, sig = self._next()
         self.sums[b] += strip_profiles(self.yg, st.n_flow, st.y, st.rad_final, st.vx, st.vy, st.w,
                                        sig, sim.cell.width, True)
         self.wall_y[b] += sim.W[W_Y]
-        self.nsnap[b] += 1
-        self.count += 1
 
     def variables(self):
         n = self.nsnap[:, None]
@@ -62,39 +76,30 @@ class PlanarSampler:
         }, {"y": ("y", self.yg, {"units": "d", "long_name": "height above the bottom wall centres"})}
 
 
-class AnnularSampler:
+class AnnularSampler(_BlockSampler):
     """ψ-weighted radial profiles (Appendix, Eq. 7 and 9), summed per block,
     and the inner-wall torque per block."""
 
     def __init__(self, sim, n_blocks, n_snapshots):
-        self.sim = sim
-        self.n_blocks = n_blocks
-        self.n_snapshots = n_snapshots
-        self.count = 0
+        super().__init__(sim, n_blocks, n_snapshots)
         self.rg = None
-        self.sums = None
         self.Ro = np.zeros(n_blocks)
         self.torque = np.zeros(n_blocks)
         self.radial_load = np.zeros(n_blocks)
-        self.nsnap = np.zeros(n_blocks)
 
     def snapshot(self, loads):
         sim = self.sim
-        st, nl, cell = sim.st, sim.nl, sim.cell
+        st, cell = sim.st, sim.cell
         if self.rg is None:
             h = cell.dr
             self.rg = np.arange(cell.R, 1.1 * sim.W[W_Y] + 2.0 + h, h)
             self.sums = np.zeros((self.n_blocks, 7, self.rg.size))
-        b = self.count * self.n_blocks // self.n_snapshots   # blocks as even as possible
-        sig = grain_stress(st.x, st.y, st.rad, st.rad_final, nl.start, nl.nbr, nl.img, nl.fn,
-                           nl.ft, sim.p)
+        b, sig = self._next()
         self.sums[b] += radial_sums(self.rg, st.n_flow, st.x, st.y, st.rad_final, st.vx, st.vy,
                                     st.w, sig, cell.theta, True)
         self.Ro[b] += sim.W[W_Y]
         self.torque[b] += loads["T1"]
         self.radial_load[b] += loads["P2"]
-        self.nsnap[b] += 1
-        self.count += 1
 
     def variables(self):
         n = self.nsnap[:, None]
