@@ -34,6 +34,7 @@ import numba as nb
 from ngf.dem.contact import (P_DT, P_GEOM, P_GX, P_GY, P_SKIN, block_forces, block_work,
                              gather_cross)
 from ngf.dem.walls import W_F1X, move_walls, wall_loads
+from ngf.dem.workshare import COUNT, claim, reset
 
 VERLET = 0
 GEAR3 = 1
@@ -243,18 +244,22 @@ def advance_threaded(integ, nsteps, start_at_forces,
                      x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
                      rad, inv_m, inv_i, ranges,
                      start, nbr, img, rsum, gnp, hist, fn, ft, xref, yref,
-                     p, W, wp, acc, bs, cstart, colpos, col, row, tl, racc, compact):
-    """:func:`advance` with threads (the same arguments and numbers).
+                     p, W, wp, acc, bs, cstart, colpos, col, row, tl, racc, compact, ctr):
+    """:func:`advance` with threads (the same arguments and numbers, and ``ctr``).
 
-    Two parallel regions per step: (1) the blocks of rows; (2) per grain: the reactions
-    from earlier blocks, the kick or correction, and already the drift or prediction of
-    the next step with its displacement check.  Every grain goes through the same
-    operations as in :func:`advance`, so the numbers are the same, bit for bit.
+    Two parallel regions per step: (1) the blocks of rows, shared among ``ctr.shape[0]``
+    workers by :mod:`ngf.dem.workshare` (each its own run of blocks, then stealing from the
+    others' runs); (2) per grain: the reactions from earlier blocks, the kick or correction,
+    and already the drift or prediction of the next step with its displacement check.
+    Every grain goes through the same operations as in :func:`advance`, so the numbers are
+    the same, bit for bit, whatever the number of threads and whoever computes a block.
     """
     dt, hdt, dt2, dt3, c0, c1, c3, lim2, gx, gy = _constants(p)
     geom = int(p[P_GEOM])
     n = x.shape[0]
     nf = ranges[0]
+    nblk = bs.shape[0] - 1
+    nw = ctr.shape[0]
     done = 0
     resume = start_at_forces
     drifted = False
@@ -282,19 +287,32 @@ def advance_threaded(integ, nsteps, start_at_forces,
             if over > 0:
                 return done, REBUILD
         resume = False
-        # (1) blocks of rows
+        # (1) blocks of rows, shared by the workers (ngf.dem.workshare)
         more = done + 1 < nsteps
-        nc = 0
+        reset(ctr)
         if more:
-            for j in nb.prange(bs.shape[0] - 1):
-                nc += block_work(j, compact, False, bs, x, y, vx, vy, w, rad, start, row, nbr, img,
-                                 rsum, gnp, hist, fn, ft, fx, fy, tq, geom, p, colpos, col, tl,
-                                 racc)
+            for t in nb.prange(nw):
+                nct = 0
+                j = claim(t, nblk, ctr)
+                while j >= 0:
+                    nct += block_work(j, compact, False, bs, x, y, vx, vy, w, rad, start, row, nbr,
+                                      img, rsum, gnp, hist, fn, ft, fx, fy, tq, geom, p, colpos, col,
+                                      tl, racc)
+                    j = claim(t, nblk, ctr)
+                ctr[t, COUNT] = nct
         else:
-            for j in nb.prange(bs.shape[0] - 1):
-                nc += block_work(j, compact, True, bs, x, y, vx, vy, w, rad, start, row, nbr, img,
-                                 rsum, gnp, hist, fn, ft, fx, fy, tq, geom, p, colpos, col, tl,
-                                 racc)
+            for t in nb.prange(nw):
+                nct = 0
+                j = claim(t, nblk, ctr)
+                while j >= 0:
+                    nct += block_work(j, compact, True, bs, x, y, vx, vy, w, rad, start, row, nbr,
+                                      img, rsum, gnp, hist, fn, ft, fx, fy, tq, geom, p, colpos, col,
+                                      tl, racc)
+                    j = claim(t, nblk, ctr)
+                ctr[t, COUNT] = nct
+        nc = 0
+        for t in range(nw):
+            nc += ctr[t, COUNT]
         # (2) per grain: reactions from earlier blocks, integration, next drift
         over = 0
         for i in nb.prange(n):

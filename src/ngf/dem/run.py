@@ -33,6 +33,7 @@ from ngf.dem.contact import P_GX, P_GY, pack_params
 from ngf.dem.integrators import (ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance,
                                  advance_threaded)
 from ngf.dem.neighbors import NeighborList, spatial_keys
+from ngf.dem.workshare import counters
 from ngf.errors import ParameterError, check_choice, check_number
 
 DEFAULT_SKIN = 0.3
@@ -228,7 +229,8 @@ class Simulation:
                     nl.yref, self.p, self.W, self.wp, self.acc, nl.bs, nl.cstart, nl.colpos,
                     self._col, nl.row, nl.tl, nl.racc, self.compact)
             if self.threads > 1:
-                done, status = advance_threaded(*args)
+                done, status = advance_threaded(*args, counters(min(self.threads,
+                                                                    len(self.blocks) - 1)))
             else:
                 done, status = advance(*args)
             left -= done
