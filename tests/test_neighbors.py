@@ -1,9 +1,89 @@
-"""The sharing of blocks among threads."""
+"""The Verlet list against brute force, serial and threaded; the sharing of blocks among threads."""
 import numba
 import numpy as np
 import pytest
 
+from ngf.dem import AnnularCell, PlanarCell
+from ngf.dem.contact import GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN
+from ngf.dem.neighbors import NeighborList, build_verlet_list, build_verlet_list_threaded
+from ngf.dem.run import Simulation
 from ngf.dem.workshare import claim, counters, reset
+from ngf.material import Material
+
+
+def brute_force_pairs(st, p, skin):
+    """Every (a, b, s), a < b, not both walls, with the image s of b within r_a + r_b + skin."""
+    x, y, r, body = st.x, st.y, st.rad, st.body
+    out = set()
+    for s in (-1, 0, 1):
+        if int(p[P_GEOM]) == GEOM_PLANAR:
+            xb, yb = x + s * p[P_L], y
+        else:
+            c, sn = (p[P_COS], s * p[P_SIN]) if s else (1.0, 0.0)
+            xb, yb = c * x - sn * y, sn * x + c * y
+        d2 = (x[:, None] - xb[None, :]) ** 2 + (y[:, None] - yb[None, :]) ** 2
+        cut = r[:, None] + r[None, :] + skin
+        a, b = np.nonzero((d2 < cut ** 2) & np.triu(np.ones_like(d2, bool), 1))
+        keep = (body[a] == 0) | (body[b] == 0)
+        out |= {(int(i), int(j), s) for i, j in zip(a[keep], b[keep])}
+    return out
+
+
+def listed(start, nbr, img):
+    return {(a, int(nbr[k]), int(img[k])) for a in range(start.shape[0] - 1)
+            for k in range(start[a], start[a + 1])}
+
+
+CELLS = [PlanarCell(V=1.0, gap=10, width=12, exclude=2), AnnularCell(R=10.0, sector=0.25, V=1.0)]
+
+
+@pytest.mark.parametrize("cell", CELLS, ids=["planar", "annular"])
+def test_list_is_the_brute_force_list_serial_and_threaded(cell):
+    sim = Simulation(cell, Material(), seed=3)
+    sim.set_contact_radii(1.0)      # the loose start at full size: a dense packing
+    sim.advance(1500)
+    st, skin = sim.st, sim.skin
+    want = brute_force_pairs(st, sim.p, skin)
+    assert any(s != 0 for _, _, s in want) and len(want) > st.n
+    lists = []
+    for nseg in (None, 1, 2, 3, 7):
+        start = np.zeros(st.n + 1, np.int64)
+        nbr = np.zeros(4 * len(want), np.int64)
+        img = np.zeros(4 * len(want), np.int8)
+        if nseg is None:
+            npairs = build_verlet_list(st.x, st.y, st.rad, st.body, skin, sim.p, start, nbr, img)
+        else:
+            npairs = build_verlet_list_threaded(st.x, st.y, st.rad, st.body, skin, sim.p, start,
+                                                nbr, img, nseg)
+        assert npairs == len(want) == start[-1]
+        assert listed(start, nbr, img) == want
+        for a in range(st.n):       # rows sorted by b
+            assert np.all(np.diff(nbr[start[a]:start[a + 1]]) >= 0)
+        lists.append((start.copy(), nbr[:npairs].copy(), img[:npairs].copy()))
+    for other in lists[1:]:
+        for u, v in zip(lists[0], other):
+            np.testing.assert_array_equal(u, v)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_list_overflow_grows_the_buffers_and_gives_the_same_list(threads):
+    sim = Simulation(CELLS[1], Material(), seed=5)
+    sim.set_contact_radii(1.0)
+    sim.advance(500)
+    st = sim.st
+    want = brute_force_pairs(st, sim.p, sim.skin)
+    # the pair count of a too-small buffer says what is needed, never a truncated list
+    small = np.zeros(len(want) // 3, np.int64), np.zeros(len(want) // 3, np.int8)
+    start = np.zeros(st.n + 1, np.int64)
+    need = (build_verlet_list(st.x, st.y, st.rad, st.body, sim.skin, sim.p, start, *small)
+            if threads == 1 else
+            build_verlet_list_threaded(st.x, st.y, st.rad, st.body, sim.skin, sim.p, start,
+                                       *small, 3))
+    assert need > small[0].shape[0] and need >= len(want)
+    nl = NeighborList(st.n, sim.skin, capacity=16)
+    nl.build(st.x, st.y, st.rad, st.body, sim.p, threads=threads)
+    assert nl.capacity >= nl.npairs == len(want)
+    assert listed(nl.start, nl.nbr, nl.img) == want
 
 
 @numba.njit

@@ -64,12 +64,16 @@ def _ghosts(x, y, rc, geom, p):
     return px, py, pid, ps
 
 
-@nb.njit(cache=True)
-def build_verlet_list(x, y, rad, body, skin, p, start, nbr, img):
-    """Fill the CSR half list; return the number of pairs needed.
+@nb.njit(cache=True, inline="always")
+def _binned_points(x, y, rad, body, skin, p):
+    """The points (grains and ghosts) sorted into square cells of half the cut-off.
 
-    If the return value exceeds ``nbr.shape[0]`` the list is incomplete and the
-    caller must grow the buffers and call again.
+    Returns the grid (h, xmin, ymin, nxc, nyc), the first point of each cell (``counts``,
+    cells row by row) and the points in cell order: position, radius + skin, grain, image
+    code, and whether the grain is flowing.  With cells of half the cut-off, the
+    candidates of a grain are the 5 × 5 cells around it, and each of the 5 rows of cells
+    is one contiguous run of points (22 candidates per grain in a dense packing, against 33
+    with cells of the full cut-off).
     """
     n = x.shape[0]
     geom = int(p[P_GEOM])
@@ -83,100 +87,180 @@ def build_verlet_list(x, y, rad, body, skin, p, start, nbr, img):
     rc = max(rmax_flow + rmax, 2.0 * rmax_flow) + skin
     px, py, pid, ps = _ghosts(x, y, rc, geom, p)
     m = px.shape[0]
+    h = 0.5 * rc
     xmin = px.min()
     ymin = py.min()
-    nxc = max(1, int((px.max() - xmin) / rc) + 1)
-    nyc = max(1, int((py.max() - ymin) / rc) + 1)
+    nxc = max(1, int((px.max() - xmin) / h) + 1)
+    nyc = max(1, int((py.max() - ymin) / h) + 1)
     ncell = nxc * nyc
-    # counting sort of points into cells
     cell_of = np.empty(m, np.int64)
     counts = np.zeros(ncell + 1, np.int64)
     for k in range(m):
-        cx = int((px[k] - xmin) / rc)
-        cy = int((py[k] - ymin) / rc)
-        c = cy * nxc + cx
+        c = int((py[k] - ymin) / h) * nxc + int((px[k] - xmin) / h)
         cell_of[k] = c
         counts[c + 1] += 1
     for c in range(ncell):
         counts[c + 1] += counts[c]
-    order = np.empty(m, np.int64)
     fill = counts[:-1].copy()
+    sx = np.empty(m)
+    sy = np.empty(m)
+    sr = np.empty(m)
+    sid = np.empty(m, np.int64)
+    ss = np.empty(m, np.int64)
+    sfree = np.empty(m, np.bool_)
     for k in range(m):
         c = cell_of[k]
-        order[fill[c]] = k
+        q = fill[c]
         fill[c] += 1
-    # candidate pairs -> (a, b, s) with a < b
+        j = pid[k]
+        sx[q] = px[k]
+        sy[q] = py[k]
+        sr[q] = rad[j] + skin
+        sid[q] = j
+        ss[q] = ps[k]
+        sfree[q] = body[j] == 0
+    return h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid, ss, sfree
+
+
+@nb.njit(cache=True, inline="always")
+def _candidates(i0, i1, x, y, rad, body, h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid, ss,
+                sfree, pa, pb, psd, off, seg):
+    """The pairs of grains i0 … i1−1 with the points near them, written to pa, pb, psd from
+    ``off`` on; returns how many there are (the segment holds seg − 1 of them).
+
+    Branch-free: every candidate is written at the next free place, which advances only
+    for a pair within the cut-off (at most the segment's last place, so that an
+    overflowing segment writes in its own last place and the count says how many it
+    needed).  A pair of two grains is kept once (b > a, or through a ghost); a pair of two
+    wall grains never.
+    """
+    cnt = 0
+    last = seg - 1
+    for i in range(i0, i1):
+        xi = x[i]
+        yi = y[i]
+        ri = rad[i]
+        fi = body[i] == 0
+        cx = int((xi - xmin) / h)
+        cy = int((yi - ymin) / h)
+        c0 = max(cx - 2, 0)
+        c1 = min(cx + 2, nxc - 1) + 1
+        for yy in range(max(cy - 2, 0), min(cy + 2, nyc - 1) + 1):
+            for q in range(counts[yy * nxc + c0], counts[yy * nxc + c1]):
+                j = sid[q]
+                s = ss[q]
+                dx = xi - sx[q]
+                dy = yi - sy[q]
+                cut = ri + sr[q]
+                ok = ((dx * dx + dy * dy < cut * cut) & (j != i) & ((s != 0) | (j > i))
+                      & (fi | sfree[q]))
+                w = off + (cnt if cnt < last else last)
+                below = i < j
+                pa[w] = i if below else j
+                pb[w] = j if below else i
+                psd[w] = s if below else -s
+                cnt += ok
+    return cnt
+
+
+@nb.njit(cache=True, inline="always")
+def _csr_rows(n, nseg, seg, cnt, pa, pb, psd, start, nbr, img):
+    """The CSR rows from the segments of pairs, in segment order (the order of the grains)."""
+    for a in range(n + 1):
+        start[a] = 0
+    for t in range(nseg):
+        for q in range(t * seg, t * seg + cnt[t]):
+            start[pa[q] + 1] += 1
+    for a in range(n):
+        start[a + 1] += start[a]
+    pos = start[:-1].copy()
+    for t in range(nseg):
+        for q in range(t * seg, t * seg + cnt[t]):
+            a = pa[q]
+            nbr[pos[a]] = pb[q]
+            img[pos[a]] = psd[q]
+            pos[a] += 1
+
+
+@nb.njit(cache=True, inline="always")
+def _sort_row(a, start, nbr, img):
+    """Row a sorted by (b, image code): insertion sort, the rows are short."""
+    lo = start[a]
+    hi = start[a + 1]
+    for u in range(lo + 1, hi):
+        kb = nbr[u]
+        ks = img[u]
+        v = u - 1
+        while v >= lo and (nbr[v] > kb or (nbr[v] == kb and img[v] > ks)):
+            nbr[v + 1] = nbr[v]
+            img[v + 1] = img[v]
+            v -= 1
+        nbr[v + 1] = kb
+        img[v + 1] = ks
+
+
+@nb.njit(cache=True, inline="always")
+def _segments_needed(nseg, seg, cnt):
+    """0 if every segment held its pairs, else the capacity that would hold them."""
+    top = 0
+    for t in range(nseg):
+        top = max(top, cnt[t])
+    if top <= seg - 1:
+        return 0
+    return nseg * (top + 1)
+
+
+@nb.njit(cache=True)
+def build_verlet_list(x, y, rad, body, skin, p, start, nbr, img):
+    """Fill the CSR half list; return the number of pairs needed.
+
+    If the return value exceeds ``nbr.shape[0]`` the list is incomplete and the
+    caller must grow the buffers and call again.  Rows are sorted by (b, image code), so
+    the list does not depend on the order in which candidates are visited.
+    """
+    n = x.shape[0]
+    h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid, ss, sfree = _binned_points(
+        x, y, rad, body, skin, p)
     cap = nbr.shape[0]
     pa = np.empty(cap, np.int64)
     pb = np.empty(cap, np.int64)
     psd = np.empty(cap, np.int8)
-    npairs = 0
-    for i in range(n):
-        cx = int((x[i] - xmin) / rc)
-        cy = int((y[i] - ymin) / rc)
-        for ddy in range(-1, 2):
-            yy = cy + ddy
-            if yy < 0 or yy >= nyc:
-                continue
-            for ddx in range(-1, 2):
-                xx = cx + ddx
-                if xx < 0 or xx >= nxc:
-                    continue
-                c = yy * nxc + xx
-                for q in range(counts[c], counts[c + 1]):
-                    k = order[q]
-                    j = pid[k]
-                    s = ps[k]
-                    if j == i:
-                        continue
-                    if s == 0 and j < i:
-                        continue
-                    if body[i] > 0 and body[j] > 0:
-                        continue
-                    dx = x[i] - px[k]
-                    dy = y[i] - py[k]
-                    cut = rad[i] + rad[j] + skin
-                    if dx * dx + dy * dy >= cut * cut:
-                        continue
-                    if npairs < cap:
-                        if i < j:
-                            pa[npairs] = i
-                            pb[npairs] = j
-                            psd[npairs] = s
-                        else:
-                            pa[npairs] = j
-                            pb[npairs] = i
-                            psd[npairs] = -s
-                    npairs += 1
-    if npairs > cap:
-        return npairs
-    # CSR by row a, rows sorted by b
-    for a in range(n + 1):
-        start[a] = 0
-    for q in range(npairs):
-        start[pa[q] + 1] += 1
+    cnt = np.zeros(1, np.int64)
+    cnt[0] = _candidates(0, n, x, y, rad, body, h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid,
+                         ss, sfree, pa, pb, psd, 0, cap)
+    need = _segments_needed(1, cap, cnt)
+    if need > 0:
+        return need
+    _csr_rows(n, 1, cap, cnt, pa, pb, psd, start, nbr, img)
     for a in range(n):
-        start[a + 1] += start[a]
-    pos = start[:-1].copy()
-    for q in range(npairs):
-        a = pa[q]
-        nbr[pos[a]] = pb[q]
-        img[pos[a]] = psd[q]
-        pos[a] += 1
-    for a in range(n):
-        lo = start[a]
-        hi = start[a + 1]
-        for u in range(lo + 1, hi):   # insertion sort: rows are short
-            kb = nbr[u]
-            ks = img[u]
-            v = u - 1
-            while v >= lo and nbr[v] > kb:
-                nbr[v + 1] = nbr[v]
-                img[v + 1] = img[v]
-                v -= 1
-            nbr[v + 1] = kb
-            img[v + 1] = ks
-    return npairs
+        _sort_row(a, start, nbr, img)
+    return cnt[0]
+
+
+@nb.njit(cache=True, parallel=True)
+def build_verlet_list_threaded(x, y, rad, body, skin, p, start, nbr, img, nseg):
+    """:func:`build_verlet_list` with threads: the candidates of ``nseg`` runs of grains in
+    parallel, each in its own segment of the pair buffers, then the rows; the same list."""
+    n = x.shape[0]
+    h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid, ss, sfree = _binned_points(
+        x, y, rad, body, skin, p)
+    cap = nbr.shape[0]
+    seg = cap // nseg
+    pa = np.empty(cap, np.int64)
+    pb = np.empty(cap, np.int64)
+    psd = np.empty(cap, np.int8)
+    cnt = np.zeros(nseg, np.int64)
+    for t in nb.prange(nseg):
+        cnt[t] = _candidates(t * n // nseg, (t + 1) * n // nseg, x, y, rad, body, h, xmin, ymin,
+                             nxc, nyc, counts, sx, sy, sr, sid, ss, sfree, pa, pb, psd, t * seg,
+                             seg)
+    need = _segments_needed(nseg, seg, cnt)
+    if need > 0:
+        return need
+    _csr_rows(n, nseg, seg, cnt, pa, pb, psd, start, nbr, img)
+    for a in nb.prange(n):
+        _sort_row(a, start, nbr, img)
+    return cnt.sum()
 
 
 @nb.njit(cache=True)
@@ -374,13 +458,15 @@ class NeighborList:
     def capacity(self):
         return self.nbr.shape[0]
 
-    def build(self, x, y, rad, body, p, inv_m=None, perm=None, blocks=None):
+    def build(self, x, y, rad, body, p, inv_m=None, perm=None, blocks=None, threads=1):
         """Rebuild from the current positions, carrying over tangential history.
 
         ``perm``: the grains were renumbered since the last build (new i = old perm[i]);
         history is carried by the old numbers.  ``inv_m``: also fill the per-pair
         constants ``rsum, gn``.  ``blocks``: block boundaries (grain numbers, from 0 to n)
         for :func:`ngf.dem.contact.block_forces`; also build the slots of crossing pairs.
+        ``threads`` > 1: find the pairs with :func:`build_verlet_list_threaded` (the same
+        list).
         """
         old_start = self.start
         old_nbr = self.nbr
@@ -388,13 +474,20 @@ class NeighborList:
         start = np.zeros_like(self.start)
         nbr = np.zeros_like(self.nbr)
         img = np.zeros_like(self.img)
-        need = build_verlet_list(x, y, rad, body, self.skin, p, start, nbr, img)
+
+        def fill(nbr, img):
+            if threads > 1:
+                return build_verlet_list_threaded(x, y, rad, body, self.skin, p, start, nbr, img,
+                                                  int(threads))
+            return build_verlet_list(x, y, rad, body, self.skin, p, start, nbr, img)
+
+        need = fill(nbr, img)
         if need > nbr.shape[0]:
             cap = int(math.ceil(need * 1.25)) + 16
             nbr = np.zeros(cap, np.int64)
             img = np.zeros(cap, np.int8)
-            need2 = build_verlet_list(x, y, rad, body, self.skin, p, start, nbr, img)
-            assert need2 == need
+            need = fill(nbr, img)
+            assert need <= cap
         hist = np.zeros(nbr.shape[0])
         if perm is None:
             carry_history(old_start, old_nbr, old_hist, start, nbr, hist)

@@ -177,7 +177,7 @@ class Simulation:
                 st.permute(perm)
         nl = self.nl
         nl.build(st.x, st.y, st.rad, st.body, self.p, inv_m=st.inv_m, perm=perm,
-                 blocks=self.blocks)
+                 blocks=self.blocks, threads=self.threads)
         if self._col.shape[0] < nl.nslots:
             self._col = np.zeros((int(nl.nslots * 1.25) + 16, 3))
         self._col[:nl.nslots] = 0.0     # the kernels keep the slots of open pairs at zero
