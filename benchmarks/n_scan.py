@@ -5,7 +5,9 @@
 Planar cells of gap 50 and widths 10 … 1000 (500 … 50,000 grains) and the annular cells of
 Table 1 (R = 25, 50, 100), each grown and sheared to a dense state first; then every cell is
 timed once per round, cells interleaved, ``--rounds`` rounds; the median of each is printed
-with its fraction of the best.  Each timing is about ``--seconds`` long.  Not part of CI.
+with its fraction of the best, and the mean numbers of touching and listed pairs per grain in
+the timed steps (the work of a grain-step grows with the touching pairs, which differ from
+cell to cell), and worst/best among the planar and among the annular cells alone.  Each timing is about ``--seconds`` long.  Not part of CI.
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ def main():
 
     from ngf.benchmark import make_cell, prepare, set_integrator
     from ngf.commands.common import threads_from
+    from ngf.dem.integrators import ACC_NC
     from ngf.material import Material
 
     sort = {"auto": None, "on": True, "off": False}[a.sort]
@@ -49,6 +52,8 @@ def main():
         print(f"prepared {name}: {sim.st.n_flow} grains in {time.perf_counter() - t0:.1f} s",
               file=sys.stderr)
     figs = {name: [] for name, _ in sims}
+    for _, sim in sims:
+        sim.acc[:] = 0.0            # from here on: the touching pairs of the timed steps
     for r in range(a.rounds):
         for name, sim in sims:
             steps = max(20, int(a.seconds * 3e7 / sim.st.n_flow))
@@ -58,14 +63,22 @@ def main():
     med = {name: statistics.median(v) for name, v in figs.items()}
     best = max(med.values())
     rows = []
-    print(f"{'cell':18s} {'grains':>7s} {'grain-steps/s':>14s} {'of best':>8s}")
+    print(f"{'cell':18s} {'grains':>7s} {'grain-steps/s':>14s} {'of best':>8s} "
+          f"{'touching/grain':>14s} {'list/grain':>10s}")
     for name, sim in sims:
+        touching = sim.acc[ACC_NC] / max(sim.acc[0], 1.0) / sim.st.n_flow
+        listed = sim.nl.npairs / sim.st.n_flow
         rows.append({"cell": name, "n_grains": sim.st.n_flow, "grain_steps_per_s": med[name],
                      "fraction_of_best": med[name] / best, "all": figs[name],
-                     "sorted": sim.sort, "threads": sim.threads})
-        print(f"{name:18s} {sim.st.n_flow:7d} {med[name]:14.3g} {med[name] / best:8.2f}")
+                     "sorted": sim.sort, "threads": sim.threads,
+                     "touching_pairs_per_grain": touching, "list_pairs_per_grain": listed})
+        print(f"{name:18s} {sim.st.n_flow:7d} {med[name]:14.3g} {med[name] / best:8.2f} "
+              f"{touching:14.2f} {listed:10.2f}")
     lo = min(r["fraction_of_best"] for r in rows)
     print(f"worst/best = {lo:.2f} ({a.integrator}, threads {a.threads}, sort {a.sort})")
+    for kind in ("planar", "annular"):
+        sub = [r["fraction_of_best"] for r in rows if r["cell"].startswith(kind)]
+        print(f"  among the {kind} cells alone: worst/best = {min(sub) / max(sub):.2f}")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rows, f, indent=1)
