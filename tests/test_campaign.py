@@ -220,3 +220,60 @@ def test_unknown_preset_and_bad_workers(tmp_path, capsys):
     assert cli(["reproduce", "--campaign", str(TINY), "--workers", "0", "--out", str(out)]) == 2
     assert cli(["reproduce", "--campaign", str(TINY), "--scheduler", "local:0", "--out", str(out)]) == 2
     assert not out.exists()
+
+
+def test_threads_go_only_to_cores_no_run_would_use():
+    import numba
+
+    from ngf.campaign.execute import threads_per_run
+    from ngf.dem.run import AUTO_THREADS_MIN_GRAINS
+
+    big = AUTO_THREADS_MIN_GRAINS
+    top = numba.config.NUMBA_NUM_THREADS
+    assert threads_per_run(big - 1, 1, 8) == 1          # small cells: threads do not pay
+    assert threads_per_run(big, 2, 2) == 1              # a run per core: processes only
+    assert threads_per_run(big, 4, 2) == 1
+    assert threads_per_run(big, 1, 2) == min(2, top)    # one run at a time: its cores
+    assert threads_per_run(big, 3, 8) == min(2, top)
+    assert threads_per_run(big, 1, 10 ** 6) == top      # never more than numba has
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_local_runs_get_the_chosen_threads(tiny, tmp_path, monkeypatch, workers):
+    """The choice reaches the runs (one at a time, and through the process pool)."""
+    import ngf.campaign.execute as ex
+
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def fake(spec, checkpoint=None, threads=1):
+        seen.append(threads)
+        raise Stop
+    monkeypatch.setattr(ex, "simulate", fake)
+    monkeypatch.setattr(ex, "threads_per_run", lambda n, w, c: 7 if w == workers else -1)
+    if workers == 1:
+        with pytest.raises(Stop):
+            run_campaign(tiny, tmp_path, workers=1, progress=False)
+        assert seen == [7]
+    else:      # the pool pickles the function it runs: check what it is handed
+        submitted = []
+
+        class Pool:
+            def __init__(self, *a, **k):
+                pass
+
+            def __enter__(self):
+                return self
+
+            def __exit__(self, *a):
+                return False
+
+            def submit(self, fn, spec, ckpt, threads):
+                submitted.append(threads)
+                raise Stop
+        monkeypatch.setattr("concurrent.futures.ProcessPoolExecutor", Pool)
+        with pytest.raises(Stop):
+            run_campaign(tiny, tmp_path, workers=2, progress=False)
+        assert submitted == [7]

@@ -27,6 +27,12 @@ def build(spec):
     return mat, cell
 
 
+def n_grains(spec):
+    """Flowing grains of the run's cell."""
+    mat, cell = build(spec)
+    return cell.n_grains(mat)
+
+
 def estimated_cost(spec):
     """Grain-steps the run will take (for ordering and the ETA)."""
     from ngf.dem.run import schedule
@@ -36,19 +42,38 @@ def estimated_cost(spec):
     return cell.n_grains(mat) * schedule(cell, dt)["n_total"]
 
 
-def simulate(spec, checkpoint=None):
+def simulate(spec, checkpoint=None, threads=1):
     """Run one specification; return the sealed Dataset (called in workers).
 
     With ``checkpoint`` (local execution) the run checkpoints there every minute and
     resumes from it, so a killed campaign loses minutes of a long run, not the run.
+    ``threads`` does not change a number of the result (see ngf.dem.run.Simulation).
     """
     from ngf.dem import run
 
     mat, cell = build(spec)
     ds = run(cell, mat, seed=spec["seed"], integrator=spec["integrator"],
-             dt_fraction=spec["dt_fraction"], skin=spec["skin"],
+             dt_fraction=spec["dt_fraction"], skin=spec["skin"], threads=threads,
              checkpoint=checkpoint, checkpoint_every=60.0, resume=checkpoint is not None)
     return seal(ds, spec)
+
+
+def threads_per_run(n_grains, workers, cores):
+    """Threads for one run of a local campaign with ``workers`` runs at a time on ``cores``
+    idle cores: the cores a worker has to itself, for cells large enough that threads pay
+    (``ngf.dem.run.AUTO_THREADS_MIN_GRAINS``), else one.
+
+    Processes beat threads whenever there are runs enough for every core (no waits between
+    threads, nothing shared), so threads only take up cores that no run would use: a campaign
+    with fewer runs to do than cores, or one run at a time (``--workers 1``).
+    """
+    import numba
+
+    from ngf.dem.run import AUTO_THREADS_MIN_GRAINS
+
+    if n_grains < AUTO_THREADS_MIN_GRAINS:
+        return 1
+    return max(1, min(numba.config.NUMBA_NUM_THREADS, cores // max(1, workers)))
 
 
 def _ckpt(folder, spec):
@@ -124,13 +149,18 @@ def execute(specs, folder, workers=None, scheduler=None, progress=True):
         if sched is not None:
             _run_dask(specs, todo, sched, finish)
         else:
+            from ngf.dem.run import idle_cores
+
             workers = workers or min(len(todo), os.cpu_count() or 1)
+            cores = idle_cores()
+            threads = {i: threads_per_run(n_grains(specs[i]), workers, cores) for i in todo}
             if workers <= 1:
                 for i in todo:
-                    log.info("running %s", run_path(folder, specs[i]).name)
-                    finish(i, simulate(specs[i], _ckpt(folder, specs[i])))
+                    log.info("running %s (%d thread%s)", run_path(folder, specs[i]).name,
+                             threads[i], "" if threads[i] == 1 else "s")
+                    finish(i, simulate(specs[i], _ckpt(folder, specs[i]), threads[i]))
             else:
-                _run_pool(specs, todo, workers, finish, folder)
+                _run_pool(specs, todo, workers, finish, folder, threads)
     finally:
         if bar is not None:
             bar.close()
@@ -138,7 +168,7 @@ def execute(specs, folder, workers=None, scheduler=None, progress=True):
     return results
 
 
-def _run_pool(specs, todo, workers, finish, folder):
+def _run_pool(specs, todo, workers, finish, folder, threads):
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -146,8 +176,9 @@ def _run_pool(specs, todo, workers, finish, folder):
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
         futs = {}
         for i in todo:
-            log.info("submitting %s", run_path(folder, specs[i]).name)
-            futs[ex.submit(simulate, specs[i], _ckpt(folder, specs[i]))] = i
+            log.info("submitting %s (%d thread%s)", run_path(folder, specs[i]).name, threads[i],
+                     "" if threads[i] == 1 else "s")
+            futs[ex.submit(simulate, specs[i], _ckpt(folder, specs[i]), threads[i])] = i
         pending = set(futs)
         try:
             while pending:
