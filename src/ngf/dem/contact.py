@@ -29,6 +29,8 @@ import math
 import numba as nb
 import numpy as np
 
+from ngf.dem.workshare import COUNT, claim, reset
+
 # indices into the parameter array
 P_KN = 0      # normal stiffness
 P_KT = 1      # tangential stiffness
@@ -437,6 +439,8 @@ def block_pairs(j, bs, x, y, vx, vy, w, rad, start, row, nbr, img, rsum, gnp, hi
         s = img[k]
         xb = x[b]
         yb = y[b]
+        # the image code of list_pair, written out: a shared inline helper returning (xb, yb)
+        # made the compiled step 13x slower (LLVM no longer if-converts these loops)
         if s != 0:
             if geom == GEOM_PLANAR:
                 xb = xb + s * p[P_L]
@@ -494,6 +498,20 @@ def block_work(j, compact, store, bs, x, y, vx, vy, w, rad, start, row, nbr, img
                            fn_out, ft_out, fx, fy, tq, geom, p, colpos, col, tl, racc, store)
     return block_rows(j, bs, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out,
                       ft_out, fx, fy, tq, geom, p, colpos, col)
+
+
+@nb.njit(cache=True, inline="always")
+def worker_blocks(t, nblk, ctr, compact, store, bs, x, y, vx, vy, w, rad, start, row, nbr, img,
+                  rsum, gnp, hist, fn_out, ft_out, fx, fy, tq, geom, p, colpos, col, tl, racc):
+    """Worker t's share of the blocks (:func:`ngf.dem.workshare.claim`, own run first, then
+    the others'), each by :func:`block_work`; returns its number of touching pairs."""
+    nct = 0
+    j = claim(t, nblk, ctr)
+    while j >= 0:
+        nct += block_work(j, compact, store, bs, x, y, vx, vy, w, rad, start, row, nbr, img, rsum,
+                          gnp, hist, fn_out, ft_out, fx, fy, tq, geom, p, colpos, col, tl, racc)
+        j = claim(t, nblk, ctr)
+    return nct
 
 
 @nb.njit(cache=True, inline="always")
@@ -585,19 +603,22 @@ def block_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out,
 @nb.njit(cache=True, parallel=True)
 def block_forces_threaded(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out,
                           ft_out, fx, fy, tq, p, bs, cstart, colpos, col, row, tl, racc, compact,
-                          store):
-    """:func:`block_forces` with threads (blocks in parallel, then grains in parallel)."""
+                          store, ctr):
+    """:func:`block_forces` with threads: the blocks shared among ``ctr.shape[0]`` workers
+    (:mod:`ngf.dem.workshare`), then the grains in parallel."""
     geom = int(p[P_GEOM])
-    nc = 0
+    nblk = bs.shape[0] - 1
+    reset(ctr)
     if store:
-        for j in nb.prange(bs.shape[0] - 1):
-            nc += block_work(j, compact, True, bs, x, y, vx, vy, w, rad, start, row, nbr, img, rsum,
-                             gnp, hist, fn_out, ft_out, fx, fy, tq, geom, p, colpos, col, tl, racc)
+        for t in nb.prange(ctr.shape[0]):
+            ctr[t, COUNT] = worker_blocks(t, nblk, ctr, compact, True, bs, x, y, vx, vy, w, rad,
+                                          start, row, nbr, img, rsum, gnp, hist, fn_out, ft_out,
+                                          fx, fy, tq, geom, p, colpos, col, tl, racc)
     else:
-        for j in nb.prange(bs.shape[0] - 1):
-            nc += block_work(j, compact, False, bs, x, y, vx, vy, w, rad, start, row, nbr, img,
-                             rsum, gnp, hist, fn_out, ft_out, fx, fy, tq, geom, p, colpos, col, tl,
-                             racc)
+        for t in nb.prange(ctr.shape[0]):
+            ctr[t, COUNT] = worker_blocks(t, nblk, ctr, compact, False, bs, x, y, vx, vy, w, rad,
+                                          start, row, nbr, img, rsum, gnp, hist, fn_out, ft_out,
+                                          fx, fy, tq, geom, p, colpos, col, tl, racc)
     for i in nb.prange(x.shape[0]):
         gather_cross(i, cstart, col, fx, fy, tq)
-    return nc
+    return ctr[:, COUNT].sum()

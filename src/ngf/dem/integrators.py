@@ -31,10 +31,10 @@ from __future__ import annotations
 
 import numba as nb
 
-from ngf.dem.contact import (P_DT, P_GEOM, P_GX, P_GY, P_SKIN, block_forces, block_work,
-                             gather_cross)
+from ngf.dem.contact import (P_DT, P_GEOM, P_GX, P_GY, P_SKIN, block_forces, gather_cross,
+                             worker_blocks)
 from ngf.dem.walls import W_F1X, move_walls, wall_loads
-from ngf.dem.workshare import COUNT, claim, reset
+from ngf.dem.workshare import COUNT, reset
 
 VERLET = 0
 GEAR3 = 1
@@ -292,24 +292,14 @@ def advance_threaded(integ, nsteps, start_at_forces,
         reset(ctr)
         if more:
             for t in nb.prange(nw):
-                nct = 0
-                j = claim(t, nblk, ctr)
-                while j >= 0:
-                    nct += block_work(j, compact, False, bs, x, y, vx, vy, w, rad, start, row, nbr,
-                                      img, rsum, gnp, hist, fn, ft, fx, fy, tq, geom, p, colpos, col,
-                                      tl, racc)
-                    j = claim(t, nblk, ctr)
-                ctr[t, COUNT] = nct
+                ctr[t, COUNT] = worker_blocks(t, nblk, ctr, compact, False, bs, x, y, vx, vy, w,
+                                              rad, start, row, nbr, img, rsum, gnp, hist, fn, ft,
+                                              fx, fy, tq, geom, p, colpos, col, tl, racc)
         else:
             for t in nb.prange(nw):
-                nct = 0
-                j = claim(t, nblk, ctr)
-                while j >= 0:
-                    nct += block_work(j, compact, True, bs, x, y, vx, vy, w, rad, start, row, nbr,
-                                      img, rsum, gnp, hist, fn, ft, fx, fy, tq, geom, p, colpos, col,
-                                      tl, racc)
-                    j = claim(t, nblk, ctr)
-                ctr[t, COUNT] = nct
+                ctr[t, COUNT] = worker_blocks(t, nblk, ctr, compact, True, bs, x, y, vx, vy, w,
+                                              rad, start, row, nbr, img, rsum, gnp, hist, fn, ft,
+                                              fx, fy, tq, geom, p, colpos, col, tl, racc)
         nc = 0
         for t in range(nw):
             nc += ctr[t, COUNT]

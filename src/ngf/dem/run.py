@@ -209,8 +209,13 @@ class Simulation:
             import numba
 
             numba.set_num_threads(self.threads)
-            return block_forces_threaded(*args)
+            return block_forces_threaded(*args, self._counters())
         return block_forces(*args)
+
+    def _counters(self):
+        """The work-sharing counters of a threaded call: one worker per thread, at most one per
+        block (ngf.dem.workshare)."""
+        return counters(min(self.threads, len(self.blocks) - 1))
 
     def advance(self, nsteps):
         """Advance exactly ``nsteps`` whole steps, rebuilding the list as needed."""
@@ -229,8 +234,7 @@ class Simulation:
                     nl.yref, self.p, self.W, self.wp, self.acc, nl.bs, nl.cstart, nl.colpos,
                     self._col, nl.row, nl.tl, nl.racc, self.compact)
             if self.threads > 1:
-                done, status = advance_threaded(*args, counters(min(self.threads,
-                                                                    len(self.blocks) - 1)))
+                done, status = advance_threaded(*args, self._counters())
             else:
                 done, status = advance(*args)
             left -= done
