@@ -157,7 +157,7 @@ def test_seam_is_invisible():
     st.vx, st.vy = rot(a, st.vx, st.vy)
     turned = a - cell.theta * np.floor(np.arctan2(st.y, st.x) / cell.theta)
     wrap_sector(st.x, st.y, st.vx, st.vy, st.ax, st.ay, st.bx, st.by, st.n, cell.theta)
-    sim.nl.build(st.x, st.y, st.rad, st.body, sim.p)
+    sim.nl.build(st.x, st.y, st.rad, st.body, sim.p, st.inv_m)
     gx, gy, gt = forces(sim)
     bx, by = rot(-turned, gx, gy)
     assert np.max(np.abs(fx)) > 10
@@ -237,3 +237,30 @@ def test_block_wall_loads_are_time_means_over_the_whole_window(steady_run):
     assert P2 / (float(ds["Ro_mean"]) * float(ds.attrs["cell_theta"])) == pytest.approx(Po, rel=0.02)
     # blocks of equal snapshot counts span equal times
     np.testing.assert_allclose(dur, dur.mean(), rtol=0.02)
+
+
+def test_wrap_brings_every_grain_into_the_sector_as_the_angle_says():
+    """Grains far inside, on and within 10⁻¹² of the seams, and one or two sectors out: each
+    turned by the multiple of Θ that floor(atan2(y, x)/Θ) gives (the fast path for grains
+    clearly inside must not change that)."""
+    theta = 2 * math.pi * 0.25 * 0.4
+    rng = np.random.default_rng(3)
+    phi = np.concatenate([rng.uniform(-2 * theta, 3 * theta, 400),
+                          (np.array([0.0, theta, 2 * theta, -theta])
+                           + rng.uniform(-1e-12, 1e-12, (50, 4))).ravel()])
+    r = rng.uniform(5, 20, phi.size)
+    x, y = r * np.cos(phi), r * np.sin(phi)
+    vx, vy = rng.normal(size=phi.size), rng.normal(size=phi.size)
+    k = np.floor(np.arctan2(y, x) / theta)
+    assert (k == 0).sum() > 100 and (k != 0).sum() > 100
+    args = [a.copy() for a in (x, y, vx, vy, vx, vy, vx, vy)]
+    wrap_sector(*args, phi.size, theta)
+    c, s = np.cos(-k * theta), np.sin(-k * theta)
+    inside = k == 0
+    np.testing.assert_array_equal(args[0][inside], x[inside])
+    np.testing.assert_array_equal(args[3][inside], vy[inside])
+    np.testing.assert_allclose(args[0], c * x - s * y, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(args[1], s * x + c * y, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(args[2], c * vx - s * vy, rtol=0, atol=1e-12)
+    ang = np.arctan2(args[1], args[0])
+    assert np.all((ang > -1e-9) & (ang < theta + 1e-9))

@@ -5,8 +5,11 @@ import pytest
 
 from ngf.dem import AnnularCell, PlanarCell
 from ngf.dem.contact import GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN
-from ngf.dem.neighbors import NeighborList, build_verlet_list, build_verlet_list_threaded
+from ngf.dem.neighbors import (NeighborList, build_verlet_list, build_verlet_list_threaded,
+                               cross_index, cross_index_threaded, spatial_keys,
+                               spatial_keys_threaded)
 from ngf.dem.run import Simulation
+from ngf.dem.state import gather_threaded
 from ngf.dem.workshare import claim, counters, reset
 from ngf.material import Material
 
@@ -81,7 +84,7 @@ def test_list_overflow_grows_the_buffers_and_gives_the_same_list(threads):
                                        *small, 3))
     assert need > small[0].shape[0] and need >= len(want)
     nl = NeighborList(st.n, sim.skin, capacity=16)
-    nl.build(st.x, st.y, st.rad, st.body, sim.p, threads=threads)
+    nl.build(st.x, st.y, st.rad, st.body, sim.p, st.inv_m, threads=threads)
     assert nl.capacity >= nl.npairs == len(want)
     assert listed(nl.start, nl.nbr, nl.img) == want
 
@@ -121,3 +124,35 @@ def test_a_lone_worker_takes_its_run_then_steals_the_others_from_the_back():
 def test_counters_have_a_row_per_worker():
     c = counters(3)
     assert c.shape == (3, 16) and c.dtype == np.int64 and not c.any()
+
+
+def test_threaded_rebuild_kernels_give_the_serial_arrays():
+    """Crossing slots, Hilbert keys and the renumbering gather, with threads: the same arrays."""
+    sim = Simulation(AnnularCell(R=25.0, V=1.0), Material(), seed=4, block_grains=400)
+    sim.set_contact_radii(1.0)
+    sim.advance(300)
+    st, nl = sim.st, sim.nl
+    assert nl.bs.shape[0] - 1 >= 5
+    want_c, want_p = np.zeros_like(nl.cstart), np.zeros_like(nl.colpos)
+    nslots = cross_index(nl.start, nl.nbr, nl.bs, want_c, want_p)
+    crossing = want_p[:nl.npairs] >= 0
+    assert 0 < nslots == crossing.sum()
+    # each b's slots are its crossing pairs in increasing k
+    b = nl.nbr[:nl.npairs][crossing]
+    slots = want_p[:nl.npairs][crossing]
+    for g in np.unique(b)[:200]:
+        assert slots[b == g].tolist() == list(range(want_c[g], want_c[g + 1]))
+    for nseg in (1, 2, 3, 5):
+        c, p = np.zeros_like(want_c), np.full_like(want_p, 7)
+        assert cross_index_threaded(nl.start, nl.nbr, nl.bs, c, p, nseg) == nslots
+        np.testing.assert_array_equal(c, want_c)
+        np.testing.assert_array_equal(p[:nl.npairs], want_p[:nl.npairs])
+    nf = st.n_flow
+    keys = spatial_keys(st.x, st.y, nf, 1.0)
+    assert len(np.unique(keys)) > nf // 2
+    np.testing.assert_array_equal(spatial_keys_threaded(st.x, st.y, nf, 1.0), keys)
+    perm = np.concatenate([np.random.default_rng(1).permutation(nf), np.arange(nf, st.n)])
+    for a in (st.x, st.body):
+        b = a.copy()
+        gather_threaded(b, perm, np.empty_like(b))
+        np.testing.assert_array_equal(b, a[perm])

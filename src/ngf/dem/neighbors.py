@@ -24,17 +24,22 @@ from ngf.dem.contact import GEOM_PLANAR, P_COS, P_G0, P_G1, P_GEOM, P_L, P_SIN
 
 @nb.njit(cache=True)
 def _ghosts(x, y, rc, geom, p):
-    """Real points plus ghost copies (image +1) of grains within rc of the seam at 0."""
+    """Real points plus ghost copies of the grains near the two seams: image +1 of those
+    within rc of the seam at 0, image −1 of those within rc of the seam at L (at Θ)."""
     n = x.shape[0]
-    cnt = 0
+    c = p[P_COS]
+    sn = p[P_SIN]
+    L = p[P_L]
+    up = np.zeros(n, np.bool_)
+    down = np.zeros(n, np.bool_)
     for i in range(n):
         if geom == GEOM_PLANAR:
-            if x[i] < rc:
-                cnt += 1
-        else:
-            if y[i] < rc:   # distance to the ray θ = 0 (sector narrower than π)
-                cnt += 1
-    m = n + cnt
+            up[i] = x[i] < rc
+            down[i] = x[i] > L - rc
+        else:       # distances to the rays θ = 0 and θ = Θ (sector narrower than π)
+            up[i] = y[i] < rc
+            down[i] = sn * x[i] - c * y[i] < rc
+    m = n + up.sum() + down.sum()
     px = np.empty(m)
     py = np.empty(m)
     pid = np.empty(m, np.int64)
@@ -44,22 +49,17 @@ def _ghosts(x, y, rc, geom, p):
         py[i] = y[i]
         pid[i] = i
     k = n
-    c = p[P_COS]
-    sn = p[P_SIN]
     for i in range(n):
-        if geom == GEOM_PLANAR:
-            if x[i] < rc:
-                px[k] = x[i] + p[P_L]
-                py[k] = y[i]
+        for s in (1, -1):
+            if (up[i] and s == 1) or (down[i] and s == -1):
+                if geom == GEOM_PLANAR:
+                    px[k] = x[i] + s * L
+                    py[k] = y[i]
+                else:
+                    px[k] = c * x[i] - s * sn * y[i]
+                    py[k] = s * sn * x[i] + c * y[i]
                 pid[k] = i
-                ps[k] = 1
-                k += 1
-        else:
-            if y[i] < rc:
-                px[k] = c * x[i] - sn * y[i]
-                py[k] = sn * x[i] + c * y[i]
-                pid[k] = i
-                ps[k] = 1
+                ps[k] = s
                 k += 1
     return px, py, pid, ps
 
@@ -106,7 +106,7 @@ def _binned_points(x, y, rad, body, skin, p):
     sy = np.empty(m)
     sr = np.empty(m)
     sid = np.empty(m, np.int64)
-    ss = np.empty(m, np.int64)
+    ss = np.empty(m, np.int8)
     sfree = np.empty(m, np.bool_)
     for k in range(m):
         c = cell_of[k]
@@ -123,20 +123,22 @@ def _binned_points(x, y, rad, body, skin, p):
 
 
 @nb.njit(cache=True, inline="always")
-def _candidates(i0, i1, x, y, rad, body, h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid, ss,
-                sfree, pa, pb, psd, off, seg):
-    """The pairs of grains i0 … i1−1 with the points near them, written to pa, pb, psd from
-    ``off`` on; returns how many there are (the segment holds seg − 1 of them).
+def _candidates(i0, i1, x, y, rad, body, h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid,
+                sfree, found, off, seg, start):
+    """The partners of grains i0 … i1−1 in their rows: the points (grains b > a, any image)
+    within the cut-off, written to ``found`` from ``off`` on, grain after grain; grain a's
+    count goes to ``start[a + 1]``.  Returns the segment's total (it holds seg − 1).
 
-    Branch-free: every candidate is written at the next free place, which advances only
-    for a pair within the cut-off (at most the segment's last place, so that an
-    overflowing segment writes in its own last place and the count says how many it
-    needed).  A pair of two grains is kept once (b > a, or through a ghost); a pair of two
-    wall grains never.
+    With ghosts on both seams every pair (a, b, s) is found from a's own candidates, as the
+    image s of b, so the rows come out in place.  Branch-free: every candidate is written at
+    the next free place, which advances only for a partner (at most the segment's last
+    place, so that an overflowing segment writes in its own last place and the count says
+    how many it needed).  A pair of two wall grains is never kept.
     """
     cnt = 0
     last = seg - 1
     for i in range(i0, i1):
+        first = cnt
         xi = x[i]
         yi = y[i]
         ri = rad[i]
@@ -147,56 +149,35 @@ def _candidates(i0, i1, x, y, rad, body, h, xmin, ymin, nxc, nyc, counts, sx, sy
         c1 = min(cx + 2, nxc - 1) + 1
         for yy in range(max(cy - 2, 0), min(cy + 2, nyc - 1) + 1):
             for q in range(counts[yy * nxc + c0], counts[yy * nxc + c1]):
-                j = sid[q]
-                s = ss[q]
                 dx = xi - sx[q]
                 dy = yi - sy[q]
                 cut = ri + sr[q]
-                ok = ((dx * dx + dy * dy < cut * cut) & (j != i) & ((s != 0) | (j > i))
-                      & (fi | sfree[q]))
-                w = off + (cnt if cnt < last else last)
-                below = i < j
-                pa[w] = i if below else j
-                pb[w] = j if below else i
-                psd[w] = s if below else -s
+                ok = (dx * dx + dy * dy < cut * cut) & (sid[q] > i) & (fi | sfree[q])
+                found[off + (cnt if cnt < last else last)] = q
                 cnt += ok
+        start[i + 1] = cnt - first
     return cnt
 
 
 @nb.njit(cache=True, inline="always")
-def _csr_rows(n, nseg, seg, cnt, pa, pb, psd, start, nbr, img):
-    """The CSR rows from the segments of pairs, in segment order (the order of the grains)."""
-    for a in range(n + 1):
-        start[a] = 0
-    for t in range(nseg):
-        for q in range(t * seg, t * seg + cnt[t]):
-            start[pa[q] + 1] += 1
-    for a in range(n):
-        start[a + 1] += start[a]
-    pos = start[:-1].copy()
-    for t in range(nseg):
-        for q in range(t * seg, t * seg + cnt[t]):
-            a = pa[q]
-            nbr[pos[a]] = pb[q]
-            img[pos[a]] = psd[q]
-            pos[a] += 1
-
-
-@nb.njit(cache=True, inline="always")
-def _sort_row(a, start, nbr, img):
-    """Row a sorted by (b, image code): insertion sort, the rows are short."""
-    lo = start[a]
-    hi = start[a + 1]
-    for u in range(lo + 1, hi):
-        kb = nbr[u]
-        ks = img[u]
-        v = u - 1
-        while v >= lo and (nbr[v] > kb or (nbr[v] == kb and img[v] > ks)):
-            nbr[v + 1] = nbr[v]
-            img[v + 1] = img[v]
-            v -= 1
-        nbr[v + 1] = kb
-        img[v + 1] = ks
+def _fill_rows(i0, i1, off, found, sid, ss, start, nbr, img):
+    """Rows i0 … i1−1 from their segment's points (``found`` from ``off`` on), each sorted
+    by (b, image code) (insertion sort: the rows are short)."""
+    u = off
+    for a in range(i0, i1):
+        lo = start[a]
+        for k in range(lo, start[a + 1]):
+            q = found[u]
+            u += 1
+            kb = sid[q]
+            ks = ss[q]
+            v = k - 1
+            while v >= lo and (nbr[v] > kb or (nbr[v] == kb and img[v] > ks)):
+                nbr[v + 1] = nbr[v]
+                img[v + 1] = img[v]
+                v -= 1
+            nbr[v + 1] = kb
+            img[v + 1] = ks
 
 
 @nb.njit(cache=True, inline="always")
@@ -208,6 +189,13 @@ def _segments_needed(nseg, seg, cnt):
     if top <= seg - 1:
         return 0
     return nseg * (top + 1)
+
+
+@nb.njit(cache=True, inline="always")
+def _row_starts(start):
+    start[0] = 0
+    for a in range(start.shape[0] - 1):
+        start[a + 1] += start[a]
 
 
 @nb.njit(cache=True)
@@ -222,79 +210,63 @@ def build_verlet_list(x, y, rad, body, skin, p, start, nbr, img):
     h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid, ss, sfree = _binned_points(
         x, y, rad, body, skin, p)
     cap = nbr.shape[0]
-    pa = np.empty(cap, np.int64)
-    pb = np.empty(cap, np.int64)
-    psd = np.empty(cap, np.int8)
+    found = np.empty(cap, np.int32)
     cnt = np.zeros(1, np.int64)
     cnt[0] = _candidates(0, n, x, y, rad, body, h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid,
-                         ss, sfree, pa, pb, psd, 0, cap)
+                         sfree, found, 0, cap, start)
     need = _segments_needed(1, cap, cnt)
     if need > 0:
         return need
-    _csr_rows(n, 1, cap, cnt, pa, pb, psd, start, nbr, img)
-    for a in range(n):
-        _sort_row(a, start, nbr, img)
+    _row_starts(start)
+    _fill_rows(0, n, 0, found, sid, ss, start, nbr, img)
     return cnt[0]
 
 
 @nb.njit(cache=True, parallel=True)
 def build_verlet_list_threaded(x, y, rad, body, skin, p, start, nbr, img, nseg):
-    """:func:`build_verlet_list` with threads: the candidates of ``nseg`` runs of grains in
-    parallel, each in its own segment of the pair buffers, then the rows; the same list."""
+    """:func:`build_verlet_list` with threads: the rows of ``nseg`` runs of grains in
+    parallel, each run's partners in its own segment of the buffer; the same list."""
     n = x.shape[0]
     h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid, ss, sfree = _binned_points(
         x, y, rad, body, skin, p)
     cap = nbr.shape[0]
     seg = cap // nseg
-    pa = np.empty(cap, np.int64)
-    pb = np.empty(cap, np.int64)
-    psd = np.empty(cap, np.int8)
+    found = np.empty(cap, np.int32)
     cnt = np.zeros(nseg, np.int64)
     for t in nb.prange(nseg):
         cnt[t] = _candidates(t * n // nseg, (t + 1) * n // nseg, x, y, rad, body, h, xmin, ymin,
-                             nxc, nyc, counts, sx, sy, sr, sid, ss, sfree, pa, pb, psd, t * seg,
-                             seg)
+                             nxc, nyc, counts, sx, sy, sr, sid, sfree, found, t * seg, seg, start)
     need = _segments_needed(nseg, seg, cnt)
     if need > 0:
         return need
-    _csr_rows(n, nseg, seg, cnt, pa, pb, psd, start, nbr, img)
-    for a in nb.prange(n):
-        _sort_row(a, start, nbr, img)
+    _row_starts(start)
+    for t in nb.prange(nseg):
+        _fill_rows(t * n // nseg, (t + 1) * n // nseg, t * seg, found, sid, ss, start, nbr, img)
     return cnt.sum()
 
 
-@nb.njit(cache=True)
-def carry_history(old_start, old_nbr, old_hist, new_start, new_nbr, new_hist):
-    """Copy the tangential history of pairs present in both lists (merge per row).
+@nb.njit(cache=True, inline="always")
+def _pair_data(a0, a1, old_start, old_nbr, old_hist, start, nbr, hist, perm, rad, inv_m, p, rsum,
+               gnp, row):
+    """The per-pair arrays of rows a0 … a1−1 of a new list.
 
-    A pair is identified by its two grains, not its image code, so a contact
-    whose grain crossed the periodic seam keeps its history.
+    ``hist``: the tangential history carried over from the old list, across a renumbering
+    (new grain i was old grain ``perm[i]``): the new pair (a, b) is looked up in the old
+    row of min(perm[a], perm[b]).  A pair is identified by its two grains, not its image
+    code, so a contact whose grain crossed the periodic seam keeps its history; a new pair
+    starts at 0.  ``rsum, gnp``: the constants of the contact law between rebuilds,
+    r_a + r_b and g_n(m_eff).  ``row``: the row of each pair (the flat pass of the compact
+    kernel).
     """
-    n = new_start.shape[0] - 1
-    for a in range(n):
-        u = old_start[a]
-        ue = old_start[a + 1]
-        for k in range(new_start[a], new_start[a + 1]):
-            b = new_nbr[k]
-            while u < ue and old_nbr[u] < b:
-                u += 1
-            if u < ue and old_nbr[u] == b:
-                new_hist[k] = old_hist[u]
-            else:
-                new_hist[k] = 0.0
-
-
-@nb.njit(cache=True)
-def carry_history_permuted(old_start, old_nbr, old_hist, new_start, new_nbr, new_hist, perm):
-    """:func:`carry_history` across a renumbering: new grain i was old grain ``perm[i]``.
-
-    The new pair (a, b) is looked up in the old row of min(perm[a], perm[b]).
-    """
-    n = new_start.shape[0] - 1
-    for a in range(n):
+    g0 = p[P_G0]
+    g1 = p[P_G1]
+    for a in range(a0, a1):
         oa = perm[a]
-        for k in range(new_start[a], new_start[a + 1]):
-            ob = perm[new_nbr[k]]
+        ra = rad[a]
+        ima = inv_m[a]
+        for k in range(start[a], start[a + 1]):
+            b = nbr[k]
+            ob = perm[b]
             lo = oa if oa < ob else ob
             hi = ob if oa < ob else oa
             h = 0.0
@@ -302,23 +274,55 @@ def carry_history_permuted(old_start, old_nbr, old_hist, new_start, new_nbr, new
                 if old_nbr[u] == hi:
                     h = old_hist[u]
                     break
-            new_hist[k] = h
+            hist[k] = h
+            rsum[k] = ra + rad[b]
+            gnp[k] = g0 + g1 * math.sqrt(1.0 / (ima + inv_m[b]))
+            row[k] = a
 
 
 @nb.njit(cache=True)
-def pair_constants(start, nbr, rad, inv_m, p, rsum, gnp):
-    """Per-pair constants of the contact law between rebuilds: r_a + r_b and g_n(m_eff)."""
+def pair_data(old_start, old_nbr, old_hist, start, nbr, hist, perm, rad, inv_m, p, rsum, gnp,
+              row):
+    """Carry the history over and fill the per-pair constants of a new list (:func:`_pair_data`)."""
+    _pair_data(0, start.shape[0] - 1, old_start, old_nbr, old_hist, start, nbr, hist, perm, rad,
+               inv_m, p, rsum, gnp, row)
+
+
+@nb.njit(cache=True, parallel=True)
+def pair_data_threaded(old_start, old_nbr, old_hist, start, nbr, hist, perm, rad, inv_m, p, rsum,
+                       gnp, row, nseg):
+    """:func:`pair_data` on ``nseg`` runs of rows in parallel; the same arrays."""
     n = start.shape[0] - 1
-    g0 = p[P_G0]
-    g1 = p[P_G1]
-    for a in range(n):
-        ra = rad[a]
-        ima = inv_m[a]
-        for k in range(start[a], start[a + 1]):
-            b = nbr[k]
-            rsum[k] = ra + rad[b]
-            m_eff = 1.0 / (ima + inv_m[b])
-            gnp[k] = g0 + g1 * math.sqrt(m_eff)
+    for t in nb.prange(nseg):
+        _pair_data(t * n // nseg, (t + 1) * n // nseg, old_start, old_nbr, old_hist, start, nbr,
+                   hist, perm, rad, inv_m, p, rsum, gnp, row)
+
+
+@nb.njit(cache=True, inline="always")
+def _count_crossing(j0, j1, start, nbr, bs, cnt):
+    """cnt[b + 1] += the number of pairs (a, b) of blocks j0 … j1−1 that cross to b's block."""
+    for j in range(j0, j1):
+        hi = bs[j + 1]
+        for a in range(bs[j], hi):
+            for k in range(start[a], start[a + 1]):
+                if nbr[k] >= hi:
+                    cnt[nbr[k] + 1] += 1
+
+
+@nb.njit(cache=True, inline="always")
+def _place_crossing(j0, j1, start, nbr, bs, fill, colpos):
+    """The slots of the crossing pairs of blocks j0 … j1−1, in increasing k for each b, from
+    fill[b] on (−1 for a pair inside its block)."""
+    for j in range(j0, j1):
+        hi = bs[j + 1]
+        for a in range(bs[j], hi):
+            for k in range(start[a], start[a + 1]):
+                b = nbr[k]
+                if b >= hi:
+                    colpos[k] = fill[b]
+                    fill[b] += 1
+                else:
+                    colpos[k] = -1
 
 
 @nb.njit(cache=True)
@@ -330,27 +334,36 @@ def cross_index(start, nbr, bs, cstart, colpos):
     Returns the number of slots.
     """
     n = start.shape[0] - 1
-    for i in range(n + 1):
-        cstart[i] = 0
-    for j in range(bs.shape[0] - 1):
-        hi = bs[j + 1]
-        for a in range(bs[j], hi):
-            for k in range(start[a], start[a + 1]):
-                if nbr[k] >= hi:
-                    cstart[nbr[k] + 1] += 1
+    nblk = bs.shape[0] - 1
+    cstart[:] = 0
+    _count_crossing(0, nblk, start, nbr, bs, cstart)
     for i in range(n):
         cstart[i + 1] += cstart[i]
     fill = cstart[:-1].copy()
-    for j in range(bs.shape[0] - 1):
-        hi = bs[j + 1]
-        for a in range(bs[j], hi):
-            for k in range(start[a], start[a + 1]):
-                b = nbr[k]
-                if b >= hi:
-                    colpos[k] = fill[b]
-                    fill[b] += 1
-                else:
-                    colpos[k] = -1
+    _place_crossing(0, nblk, start, nbr, bs, fill, colpos)
+    return cstart[n]
+
+
+@nb.njit(cache=True, parallel=True)
+def cross_index_threaded(start, nbr, bs, cstart, colpos, nseg):
+    """:func:`cross_index` on ``nseg`` runs of blocks in parallel (each run counts its
+    crossing pairs per grain, and places them after those of the runs before); the same
+    slots."""
+    n = start.shape[0] - 1
+    nblk = bs.shape[0] - 1
+    cnt = np.zeros((nseg, n + 1), np.int64)
+    for t in nb.prange(nseg):
+        _count_crossing(t * nblk // nseg, (t + 1) * nblk // nseg, start, nbr, bs, cnt[t])
+    fill = np.empty((nseg, n), np.int64)
+    cstart[0] = 0
+    for b in range(n):
+        run = cstart[b]
+        for t in range(nseg):
+            fill[t, b] = run
+            run += cnt[t, b + 1]
+        cstart[b + 1] = run
+    for t in nb.prange(nseg):
+        _place_crossing(t * nblk // nseg, (t + 1) * nblk // nseg, start, nbr, bs, fill[t], colpos)
     return cstart[n]
 
 
@@ -382,9 +395,9 @@ def _hilbert_key(ix, iy, order):
     return d
 
 
-@nb.njit(cache=True)
-def spatial_keys(x, y, nf, h):
-    """Hilbert-curve keys of the flowing grains on a grid of spacing h (cache-friendly order)."""
+@nb.njit(cache=True, inline="always")
+def _hilbert_grid(x, y, nf, h):
+    """The corner and order of the Hilbert grid of spacing h over the flowing grains."""
     xmin = x[0]
     ymin = y[0]
     xmax = x[0]
@@ -398,8 +411,25 @@ def spatial_keys(x, y, nf, h):
     order = 1
     while (1 << order) < m:
         order += 1
+    return xmin, ymin, order
+
+
+@nb.njit(cache=True)
+def spatial_keys(x, y, nf, h):
+    """Hilbert-curve keys of the flowing grains on a grid of spacing h (cache-friendly order)."""
+    xmin, ymin, order = _hilbert_grid(x, y, nf, h)
     keys = np.empty(nf, np.int64)
     for i in range(nf):
+        keys[i] = _hilbert_key(int((x[i] - xmin) / h), int((y[i] - ymin) / h), order)
+    return keys
+
+
+@nb.njit(cache=True, parallel=True)
+def spatial_keys_threaded(x, y, nf, h):
+    """:func:`spatial_keys` with threads; the same keys."""
+    xmin, ymin, order = _hilbert_grid(x, y, nf, h)
+    keys = np.empty(nf, np.int64)
+    for i in nb.prange(nf):
         keys[i] = _hilbert_key(int((x[i] - xmin) / h), int((y[i] - ymin) / h), order)
     return keys
 
@@ -420,11 +450,11 @@ class NeighborList:
     """Verlet list buffers, their growth, and history carry-over.
 
     Attributes ``start, nbr, img, hist, fn, ft`` are the arrays the kernels use;
-    ``rsum, gn`` per-pair constants (r_a + r_b, damping g_n) when the list was built
-    with the inverse masses; ``bs, cstart, colpos`` the blocks of grains and the slots of the pairs that cross
-    them (:func:`cross_index`); ``row`` the row of each pair and ``tl, racc`` scratch of the
-    compact kernel (:func:`ngf.dem.contact.block_pairs`);
-    ``xref, yref`` the positions at the last build; ``builds`` counts rebuilds.
+    ``rsum, gn`` per-pair constants (r_a + r_b, damping g_n); ``row`` the row of each pair;
+    ``bs, cstart, colpos`` the blocks of grains and the slots of the pairs that cross them
+    (:func:`cross_index`) and ``tl, racc`` scratch of the compact kernel
+    (:func:`ngf.dem.contact.block_pairs`); ``xref, yref`` the positions at the last build;
+    ``builds`` counts rebuilds.
     """
 
     def __init__(self, n, skin, capacity=None):
@@ -432,7 +462,10 @@ class NeighborList:
         self.n = n
         cap = capacity or max(64, 6 * n)
         self.start = np.zeros(n + 1, np.int64)
-        self._alloc(cap)
+        self.nbr = np.zeros(cap, np.int64)
+        self.img = np.zeros(cap, np.int8)
+        self.hist = np.zeros(cap)
+        self._alloc_pair_arrays(cap)
         self.npairs = 0
         self.builds = 0
         self.xref = np.zeros(n)
@@ -441,39 +474,35 @@ class NeighborList:
         self.bs = np.array([0, n], np.int64)
         self.colpos = np.zeros(0, np.int64)
         self.nslots = 0
-        self.row = np.zeros(0, np.int64)
         self.tl = np.zeros(0, np.int64)
         self.racc = np.zeros((n, 3))
 
-    def _alloc(self, cap):
-        self.nbr = np.zeros(cap, np.int64)
-        self.img = np.zeros(cap, np.int8)
-        self.hist = np.zeros(cap)
+    def _alloc_pair_arrays(self, cap):
         self.fn = np.zeros(cap)
         self.ft = np.zeros(cap)
         self.rsum = np.zeros(cap)
         self.gn = np.zeros(cap)
+        self.row = np.zeros(cap, np.int64)
 
     @property
     def capacity(self):
         return self.nbr.shape[0]
 
-    def build(self, x, y, rad, body, p, inv_m=None, perm=None, blocks=None, threads=1):
+    def build(self, x, y, rad, body, p, inv_m, perm=None, blocks=None, threads=1):
         """Rebuild from the current positions, carrying over tangential history.
 
-        ``perm``: the grains were renumbered since the last build (new i = old perm[i]);
-        history is carried by the old numbers.  ``inv_m``: also fill the per-pair
-        constants ``rsum, gn``.  ``blocks``: block boundaries (grain numbers, from 0 to n)
-        for :func:`ngf.dem.contact.block_forces`; also build the slots of crossing pairs.
-        ``threads`` > 1: find the pairs with :func:`build_verlet_list_threaded` (the same
-        list).
+        ``inv_m``: the inverse masses (for the per-pair constants ``rsum, gn``).  ``perm``:
+        the grains were renumbered since the last build (new i = old perm[i]); history is
+        carried by the old numbers.  ``blocks``: block boundaries (grain numbers, from 0 to
+        n) for :func:`ngf.dem.contact.block_forces`; also build the slots of crossing pairs.
+        ``threads`` > 1: build with threads (:func:`build_verlet_list_threaded`,
+        :func:`pair_data_threaded`; the same arrays).
         """
-        old_start = self.start
-        old_nbr = self.nbr
-        old_hist = self.hist
-        start = np.zeros_like(self.start)
-        nbr = np.zeros_like(self.nbr)
-        img = np.zeros_like(self.img)
+        n = x.shape[0]
+        cap = self.nbr.shape[0]
+        start = np.zeros(n + 1, np.int64)
+        nbr = np.zeros(cap, np.int64)
+        img = np.zeros(cap, np.int8)
 
         def fill(nbr, img):
             if threads > 1:
@@ -482,34 +511,33 @@ class NeighborList:
             return build_verlet_list(x, y, rad, body, self.skin, p, start, nbr, img)
 
         need = fill(nbr, img)
-        if need > nbr.shape[0]:
+        if need > cap:
             cap = int(math.ceil(need * 1.25)) + 16
             nbr = np.zeros(cap, np.int64)
             img = np.zeros(cap, np.int8)
             need = fill(nbr, img)
             assert need <= cap
-        hist = np.zeros(nbr.shape[0])
-        if perm is None:
-            carry_history(old_start, old_nbr, old_hist, start, nbr, hist)
+        hist = np.zeros(cap)
+        if self.fn.shape[0] != cap:
+            self._alloc_pair_arrays(cap)
+        perm = np.arange(n) if perm is None else np.ascontiguousarray(perm, np.int64)
+        args = (self.start, self.nbr, self.hist, start, nbr, hist, perm, rad,
+                np.ascontiguousarray(inv_m, np.float64), p, self.rsum, self.gn, self.row)
+        if threads > 1:
+            pair_data_threaded(*args, int(threads))
         else:
-            carry_history_permuted(old_start, old_nbr, old_hist, start, nbr, hist,
-                                   np.ascontiguousarray(perm, np.int64))
+            pair_data(*args)
         self.start, self.nbr, self.img, self.hist = start, nbr, img, hist
-        if self.fn.shape[0] != nbr.shape[0]:
-            self.fn = np.zeros(nbr.shape[0])
-            self.ft = np.zeros(nbr.shape[0])
-            self.rsum = np.zeros(nbr.shape[0])
-            self.gn = np.zeros(nbr.shape[0])
-        if inv_m is not None:
-            pair_constants(start, nbr, rad, inv_m, p, self.rsum, self.gn)
         if blocks is not None:
             self.bs = np.ascontiguousarray(blocks, np.int64)
-            if self.colpos.shape[0] != nbr.shape[0]:
-                self.colpos = np.zeros(nbr.shape[0], np.int64)
-                self.row = np.zeros(nbr.shape[0], np.int64)
-                self.tl = np.zeros(nbr.shape[0], np.int64)
-            self.nslots = cross_index(start, nbr, self.bs, self.cstart, self.colpos)
-            pair_rows(start, self.row)
+            if self.colpos.shape[0] != cap:
+                self.colpos = np.zeros(cap, np.int64)
+                self.tl = np.zeros(cap, np.int64)
+            if threads > 1:
+                self.nslots = cross_index_threaded(start, nbr, self.bs, self.cstart, self.colpos,
+                                                   min(int(threads), self.bs.shape[0] - 1))
+            else:
+                self.nslots = cross_index(start, nbr, self.bs, self.cstart, self.colpos)
         self.npairs = need
         self.builds += 1
         self.xref[:] = x

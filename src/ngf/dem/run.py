@@ -32,7 +32,7 @@ import numpy as np
 from ngf.dem.contact import P_GX, P_GY, pack_params
 from ngf.dem.integrators import (ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance,
                                  advance_threaded)
-from ngf.dem.neighbors import NeighborList, spatial_keys
+from ngf.dem.neighbors import NeighborList, spatial_keys, spatial_keys_threaded
 from ngf.dem.workshare import counters
 from ngf.errors import ParameterError, check_choice, check_number
 
@@ -171,10 +171,12 @@ class Simulation:
         perm = None
         nf = st.n_flow
         if self.sort and nf > 1:
-            order = np.argsort(spatial_keys(st.x, st.y, nf, SORT_SPACING), kind="stable")
+            keys = (spatial_keys_threaded if self.threads > 1 else spatial_keys)(
+                st.x, st.y, nf, SORT_SPACING)
+            order = np.argsort(keys, kind="stable")
             if np.any(order != np.arange(nf)):
                 perm = np.concatenate([order, np.arange(nf, st.n)])
-                st.permute(perm)
+                st.permute(perm, self.threads)
         nl = self.nl
         nl.build(st.x, st.y, st.rad, st.body, self.p, inv_m=st.inv_m, perm=perm,
                  blocks=self.blocks, threads=self.threads)

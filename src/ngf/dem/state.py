@@ -52,14 +52,18 @@ class State:
     def n(self):
         return self.x.shape[0]
 
-    def permute(self, perm):
+    def permute(self, perm, threads=1):
         """Renumber the grains in place: new grain i is old grain perm[i] (every per-grain
         array, accelerations and Gear derivatives included).  perm must keep the wall
-        grains in their blocks (flowing first, then wall 1, then wall 2)."""
+        grains in their blocks (flowing first, then wall 1, then wall 2).  ``threads`` > 1:
+        gather with threads (:func:`gather_threaded`)."""
         n = self.n
         for name, a in vars(self).items():
             if name != "ranges" and isinstance(a, np.ndarray) and a.shape == (n,):
-                a[:] = a[perm]
+                if threads > 1:
+                    gather_threaded(a, perm, np.empty_like(a))
+                else:
+                    a[:] = a[perm]
 
     @property
     def n_flow(self):
@@ -70,6 +74,15 @@ class State:
         m = self.mass[f]
         inertia = m * (2 * self.rad_final[f]) ** 2 / 8
         return 0.5 * float(np.sum(m * (self.vx[f] ** 2 + self.vy[f] ** 2)) + np.sum(inertia * self.w[f] ** 2))
+
+
+@nb.njit(cache=True, parallel=True)
+def gather_threaded(a, perm, tmp):
+    """a[:] = a[perm] with threads, through the scratch array tmp."""
+    for i in nb.prange(perm.shape[0]):
+        tmp[i] = a[perm[i]]
+    for i in nb.prange(perm.shape[0]):
+        a[i] = tmp[i]
 
 
 def grain_diameters(rng, n, polydispersity):

@@ -196,8 +196,16 @@ class AnnularCell:
 
 @nb.njit(cache=True)
 def wrap_sector(x, y, vx, vy, ax, ay, bx, by, nf, theta):
-    """Rotate every flowing grain whose angle left [0, Θ) by the multiple of Θ that brings it back."""
+    """Rotate every flowing grain whose angle left [0, Θ) by the multiple of Θ that brings it back
+    (Θ ≤ π/2)."""
+    c0 = math.cos(theta)
+    s0 = math.sin(theta)
     for i in range(nf):
+        # clearly inside the sector (both seams farther than a 10⁻⁹ of the radius): no
+        # angle needed; nearer the seams, the angle decides as it always has
+        tol = 1e-9 * (abs(x[i]) + abs(y[i]))
+        if y[i] > tol and s0 * x[i] - c0 * y[i] > tol:
+            continue
         phi = math.atan2(y[i], x[i])
         k = math.floor(phi / theta)
         if k == 0:
