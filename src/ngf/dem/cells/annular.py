@@ -198,14 +198,21 @@ class AnnularCell:
 def wrap_sector(x, y, vx, vy, ax, ay, bx, by, nf, theta):
     """Rotate every flowing grain whose angle left [0, Θ) by the multiple of Θ that brings it back
     (Θ ≤ π/2)."""
+    # the grains that are not clearly inside the sector (a seam nearer than 10⁻⁹ of the
+    # radius, or crossed): first listed by a cheap test, then the angle decides for them as
+    # it always has (one loop with both would compute atan2 for every grain: LLVM
+    # vectorises it with the angle under a mask)
     c0 = math.cos(theta)
     s0 = math.sin(theta)
+    near = np.empty(nf, np.int64)
+    m = 0
     for i in range(nf):
-        # clearly inside the sector (both seams farther than a 10⁻⁹ of the radius): no
-        # angle needed; nearer the seams, the angle decides as it always has
         tol = 1e-9 * (abs(x[i]) + abs(y[i]))
-        if y[i] > tol and s0 * x[i] - c0 * y[i] > tol:
-            continue
+        inside = (y[i] > tol) & (s0 * x[i] - c0 * y[i] > tol)
+        near[m] = i
+        m += 0 if inside else 1
+    for u in range(m):
+        i = near[u]
         phi = math.atan2(y[i], x[i])
         k = math.floor(phi / theta)
         if k == 0:
