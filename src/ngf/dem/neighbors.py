@@ -5,7 +5,8 @@ within ``r_a + r_b + skin`` of a, each with an image code ``s`` (the periodic
 image of b that is close to a: a shift by ``s L`` along x in the planar cell, a
 rotation by ``s Θ`` in the annular sector).  Pairs of two wall grains are never
 listed.  Periodic images are found through ghost copies of the grains near the
-seam at 0 (shifted or rotated by +1 period), so every pair is found once.
+two seams (image +1 of those near the seam at 0, image −1 of those near L or Θ),
+so that every pair is found once, among the candidates of its row's grain a.
 
 Buffers have a fixed capacity; :func:`build_verlet_list` reports the number of
 pairs it needed, and :class:`NeighborList` grows the buffers and rebuilds when
