@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ngf.dem import AnnularCell, PlanarCell
-from ngf.dem.contact import GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN
+from ngf.dem.contact import GEOM_PLANAR, P_COS, P_G0, P_G1, P_GEOM, P_L, P_SIN
 from ngf.dem.neighbors import (NeighborList, build_verlet_list, build_verlet_list_threaded,
                                cross_index, cross_index_threaded, spatial_keys,
                                spatial_keys_threaded)
@@ -67,6 +67,38 @@ def test_list_is_the_brute_force_list_serial_and_threaded(cell):
         for u, v in zip(lists[0], other):
             np.testing.assert_array_equal(u, v)
 
+
+
+@pytest.mark.parametrize("cell", CELLS, ids=["planar", "annular"])
+def test_list_finds_the_partners_of_grains_that_left_the_cell_since_the_wrap(cell):
+    """Between wraps a grain may be up to skin/2 outside the cell (past either seam): the
+    list must still hold all its pairs, through every image."""
+    sim = Simulation(cell, Material(), seed=3)
+    sim.set_contact_radii(1.0)
+    sim.advance(1500)
+    st, skin = sim.st, sim.skin
+    st.rad[:] = 0.5     # every pair's cut-off the largest one: the seam's ghost band is tight
+    nf = st.n_flow
+    rng = np.random.default_rng(8)
+    if int(sim.p[P_GEOM]) == GEOM_PLANAR:
+        L = sim.p[P_L]
+        low, high = st.x[:nf] < 1.0, st.x[:nf] > L - 1.0
+        st.x[:nf][low] -= rng.uniform(0, 0.49 * skin, low.sum()) + st.x[:nf][low]
+        st.x[:nf][high] += rng.uniform(0, 0.49 * skin, high.sum()) + (L - st.x[:nf][high])
+    else:
+        theta = cell.theta
+        r = np.hypot(st.x[:nf], st.y[:nf])
+        phi = np.arctan2(st.y[:nf], st.x[:nf])
+        low, high = r * phi < 1.0, r * (theta - phi) < 1.0
+        phi[low] = -rng.uniform(0, 0.49 * skin, low.sum()) / r[low]
+        phi[high] = theta + rng.uniform(0, 0.49 * skin, high.sum()) / r[high]
+        st.x[:nf], st.y[:nf] = r * np.cos(phi), r * np.sin(phi)
+    assert low.sum() > 3 and high.sum() > 3
+    want = brute_force_pairs(st, sim.p, skin)
+    for threads in (1, 2):
+        nl = NeighborList(st.n, skin)
+        nl.build(st.x, st.y, st.rad, st.body, sim.p, st.inv_m, threads=threads)
+        assert listed(nl.start, nl.nbr, nl.img) == want
 
 @pytest.mark.parametrize("threads", [1, 2])
 def test_list_overflow_grows_the_buffers_and_gives_the_same_list(threads):
@@ -156,3 +188,34 @@ def test_threaded_rebuild_kernels_give_the_serial_arrays():
         b = a.copy()
         gather_threaded(b, perm, np.empty_like(b))
         np.testing.assert_array_equal(b, a[perm])
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_history_follows_each_pair_of_grains_across_a_renumbering(threads):
+    sim = Simulation(CELLS[1], Material(), seed=6)
+    sim.set_contact_radii(1.0)
+    sim.advance(800)
+    st, nl = sim.st, sim.nl
+    rng = np.random.default_rng(threads)
+    nl.hist[:nl.npairs] = rng.uniform(-1, 1, nl.npairs)
+    old = {}
+    for a in range(st.n):
+        for k in range(nl.start[a], nl.start[a + 1]):
+            old.setdefault((a, int(nl.nbr[k])), nl.hist[k])   # the first image of a pair
+    nf = st.n_flow
+    perm = np.concatenate([rng.permutation(nf), np.arange(nf, st.n)])
+    st.permute(perm)
+    nl.build(st.x, st.y, st.rad, st.body, sim.p, st.inv_m, perm=perm, threads=threads)
+    kept = 0
+    g0, g1 = sim.p[P_G0], sim.p[P_G1]
+    for a in range(st.n):
+        for k in range(nl.start[a], nl.start[a + 1]):
+            b = int(nl.nbr[k])
+            pa, pb = sorted((int(perm[a]), int(perm[b])))
+            assert nl.hist[k] == old.get((pa, pb), 0.0)
+            kept += (pa, pb) in old
+            assert nl.row[k] == a
+            assert nl.rsum[k] == st.rad[a] + st.rad[b]
+            assert nl.gn[k] == pytest.approx(g0 + g1 * np.sqrt(1 / (st.inv_m[a] + st.inv_m[b])),
+                                             rel=1e-14)
+    assert kept > 0.9 * nl.npairs

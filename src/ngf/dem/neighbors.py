@@ -23,23 +23,36 @@ import numpy as np
 from ngf.dem.contact import GEOM_PLANAR, P_COS, P_G0, P_G1, P_GEOM, P_L, P_SIN
 
 
+@nb.njit(cache=True, inline="always")
+def _put_ghost(k, i, s, x, y, geom, p, px, py, pid, ps):
+    """Point k: the image s of grain i (a shift by s L, or a rotation by s Θ)."""
+    if geom == GEOM_PLANAR:
+        px[k] = x[i] + s * p[P_L]
+        py[k] = y[i]
+    else:
+        px[k] = p[P_COS] * x[i] - s * p[P_SIN] * y[i]
+        py[k] = s * p[P_SIN] * x[i] + p[P_COS] * y[i]
+    pid[k] = i
+    ps[k] = s
+
+
 @nb.njit(cache=True)
-def _ghosts(x, y, rc, geom, p):
+def _ghosts(x, y, band, geom, p):
     """Real points plus ghost copies of the grains near the two seams: image +1 of those
-    within rc of the seam at 0, image −1 of those within rc of the seam at L (at Θ)."""
+    within ``band`` of the seam at 0, image −1 of those within ``band`` of the seam at L
+    (at Θ).  The band is the cut-off plus half the skin, so that a grain that has left the
+    cell by up to skin/2 since the last wrap still finds its partners across the seam;
+    for wrapped grains the extra ghosts are beyond every cut-off."""
     n = x.shape[0]
-    c = p[P_COS]
-    sn = p[P_SIN]
-    L = p[P_L]
     up = np.zeros(n, np.bool_)
     down = np.zeros(n, np.bool_)
     for i in range(n):
         if geom == GEOM_PLANAR:
-            up[i] = x[i] < rc
-            down[i] = x[i] > L - rc
+            up[i] = x[i] < band
+            down[i] = x[i] > p[P_L] - band
         else:       # distances to the rays θ = 0 and θ = Θ (sector narrower than π)
-            up[i] = y[i] < rc
-            down[i] = sn * x[i] - c * y[i] < rc
+            up[i] = y[i] < band
+            down[i] = p[P_SIN] * x[i] - p[P_COS] * y[i] < band
     m = n + up.sum() + down.sum()
     px = np.empty(m)
     py = np.empty(m)
@@ -51,17 +64,12 @@ def _ghosts(x, y, rc, geom, p):
         pid[i] = i
     k = n
     for i in range(n):
-        for s in (1, -1):
-            if (up[i] and s == 1) or (down[i] and s == -1):
-                if geom == GEOM_PLANAR:
-                    px[k] = x[i] + s * L
-                    py[k] = y[i]
-                else:
-                    px[k] = c * x[i] - s * sn * y[i]
-                    py[k] = s * sn * x[i] + c * y[i]
-                pid[k] = i
-                ps[k] = s
-                k += 1
+        if up[i]:
+            _put_ghost(k, i, 1, x, y, geom, p, px, py, pid, ps)
+            k += 1
+        if down[i]:
+            _put_ghost(k, i, -1, x, y, geom, p, px, py, pid, ps)
+            k += 1
     return px, py, pid, ps
 
 
@@ -86,7 +94,7 @@ def _binned_points(x, y, rad, body, skin, p):
         if body[i] == 0 and rad[i] > rmax_flow:
             rmax_flow = rad[i]
     rc = max(rmax_flow + rmax, 2.0 * rmax_flow) + skin
-    px, py, pid, ps = _ghosts(x, y, rc, geom, p)
+    px, py, pid, ps = _ghosts(x, y, rc + 0.5 * skin, geom, p)
     m = px.shape[0]
     h = 0.5 * rc
     xmin = px.min()
@@ -194,6 +202,7 @@ def _segments_needed(nseg, seg, cnt):
 
 @nb.njit(cache=True, inline="always")
 def _row_starts(start):
+    """The row starts from the row lengths in start[1:]."""
     start[0] = 0
     for a in range(start.shape[0] - 1):
         start[a + 1] += start[a]
@@ -203,8 +212,8 @@ def _row_starts(start):
 def build_verlet_list(x, y, rad, body, skin, p, start, nbr, img):
     """Fill the CSR half list; return the number of pairs needed.
 
-    If the return value exceeds ``nbr.shape[0]`` the list is incomplete and the
-    caller must grow the buffers and call again.  Rows are sorted by (b, image code), so
+    If the return value exceeds ``nbr.shape[0]`` the list is incomplete (``start`` too) and
+    the caller must grow the buffers and call again.  Rows are sorted by (b, image code), so
     the list does not depend on the order in which candidates are visited.
     """
     n = x.shape[0]
