@@ -28,41 +28,15 @@ import time
 import numba as nb
 import numpy as np
 
-from ngf.dem.contact import P_GEOM, list_pair
+from ngf.dem.contact import list_rows
 
 
 @nb.njit(cache=True)
 def rows_without_stores(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft, fx, fy,
                         tq, p):
     """contact.list_forces without the per-pair F_n, F_t stores (timing only)."""
-    n = x.shape[0]
-    geom = int(p[P_GEOM])
-    for i in range(n):
-        fx[i] = 0.0
-        fy[i] = 0.0
-        tq[i] = 0.0
-    nc = 0
-    for a in range(n):
-        fxa = 0.0
-        fya = 0.0
-        tqa = 0.0
-        for k in range(start[a], start[a + 1]):
-            ok, gx, gy, ta, gbx, gby, tb = list_pair(
-                k, x[a], y[a], vx[a], vy[a], w[a], rad[a], x, y, vx, vy, w, rad, nbr, img, rsum,
-                gnp, hist, fn, ft, geom, p, False)
-            if ok:
-                nc += 1
-                b = nbr[k]
-                fxa += gx
-                fya += gy
-                tqa += ta
-                fx[b] -= gbx
-                fy[b] -= gby
-                tq[b] += tb
-        fx[a] += fxa
-        fy[a] += fya
-        tq[a] += tqa
-    return nc
+    return list_rows(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft, fx, fy, tq,
+                     p, False)
 
 
 def main():

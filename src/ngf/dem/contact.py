@@ -315,10 +315,11 @@ def list_pair(k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum,
     return True, gx, gy, -(la * ft), gbx, gby, -(lb * ft)
 
 
-@nb.njit(cache=True)
-def list_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out,
-                fx, fy, tq, p):
-    """Forces and torques from the list (serial).  Returns the number of touching pairs."""
+@nb.njit(cache=True, inline="always")
+def list_rows(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out, fx, fy, tq,
+              p, store):
+    """The row loop of :func:`list_forces`; ``store``: write each pair's F_n, F_t (a constant
+    of the caller, so the branch folds away)."""
     n = x.shape[0]
     geom = int(p[P_GEOM])
     for i in range(n):
@@ -339,7 +340,7 @@ def list_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, 
         for k in range(start[a], start[a + 1]):
             ok, gx, gy, ta, gbx, gby, tb = list_pair(
                 k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
-                fn_out, ft_out, geom, p, True)
+                fn_out, ft_out, geom, p, store)
             if ok:
                 ncontact += 1
                 b = nbr[k]
@@ -353,6 +354,14 @@ def list_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, 
         fy[a] += fya
         tq[a] += tqa
     return ncontact
+
+
+@nb.njit(cache=True)
+def list_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out,
+                fx, fy, tq, p):
+    """Forces and torques from the list (serial).  Returns the number of touching pairs."""
+    return list_rows(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out, fx,
+                     fy, tq, p, True)
 
 
 @nb.njit(cache=True, inline="always")

@@ -63,7 +63,7 @@ def check(sim, initial_wall):
     # overlaps of touching pairs
     n = nl.npairs
     if n:
-        rows = np.repeat(np.arange(st.n), np.diff(nl.start))[:n]
+        rows = nl.row[:n]
         b = nl.nbr[:n]
         dx = st.x[rows] - st.x[b]
         dy = st.y[rows] - st.y[b]

@@ -274,7 +274,7 @@ def contact_pressure(sim):
     n = nl.npairs
     if n == 0:
         return 0.0
-    rows = np.repeat(np.arange(st.n), np.diff(nl.start))[:n]
+    rows = nl.row[:n]
     virial = float(np.sum(nl.fn[:n] * (st.rad[rows] + st.rad[nl.nbr[:n]])))
     if cell.kind == "planar":
         area = cell.width * cell.wall_position(sim.W)
