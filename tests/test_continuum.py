@@ -278,11 +278,11 @@ def test_bad_rheology_and_profiles():
         solve_annular_velocity(25, 75, -1.0, loc, 0.8)
 
 
-def test_continuum_never_imports_dem():
+def test_continuum_calibration_and_measurement_never_import_dem():
     import subprocess
     import sys
 
-    code = ("import sys, ngf.continuum, ngf.calibrate, ngf.rheology, ngf.published; "
+    code = ("import sys, ngf.continuum, ngf.calibrate, ngf.rheology, ngf.published, ngf.measure; "
             "print(any(m == 'ngf.dem' or m.startswith('ngf.dem.') for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -28,11 +28,15 @@ def test_every_kernel_caches_in_the_folder_of_its_source_version():
 def test_tag_changes_with_any_kernel_source(tmp_path):
     for sub in kc.KERNEL_PACKAGES:
         shutil.copytree(kc.PACKAGE / sub, tmp_path / sub, ignore=shutil.ignore_patterns("__pycache__"))
+    for name in kc.KERNEL_MODULES:
+        shutil.copy(kc.PACKAGE / name, tmp_path / name)
     tag = kc.kernel_tag(tmp_path)
     assert tag == kc.kernel_tag()
-    f = tmp_path / "measure" / "profiles.py"
-    f.write_text(f.read_text() + "\n# an edit\n")
-    assert kc.kernel_tag(tmp_path) != tag
+    for name in ("measure/profiles.py", "periodic.py"):   # a package's module, a shared one
+        f = tmp_path / name
+        f.write_text(f.read_text() + "\n# an edit\n")
+        assert kc.kernel_tag(tmp_path) != tag
+        tag = kc.kernel_tag(tmp_path)
 
 
 def test_old_source_versions_are_pruned(tmp_path):

@@ -23,18 +23,20 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent
 KERNEL_PACKAGES = ("dem", "measure")
+KERNEL_MODULES = ("periodic.py",)   # kernel modules outside those packages (used by both)
 KEEP = 4                    # source versions whose caches are kept
 _DIR = None
 
 
 def kernel_tag(package=PACKAGE):
-    """A hash of every source file of the kernel packages (names and contents)."""
+    """A hash of every source file of the kernel packages and modules (names and contents)."""
     h = hashlib.sha256()
-    for sub in KERNEL_PACKAGES:
-        for p in sorted((package / sub).rglob("*.py")):
-            h.update(p.relative_to(package).as_posix().encode())
-            h.update(b"\0")
-            h.update(p.read_bytes())
+    files = [p for sub in KERNEL_PACKAGES for p in sorted((package / sub).rglob("*.py"))]
+    files += [package / name for name in KERNEL_MODULES]
+    for p in files:
+        h.update(p.relative_to(package).as_posix().encode())
+        h.update(b"\0")
+        h.update(p.read_bytes())
     return h.hexdigest()[:16]
 
 

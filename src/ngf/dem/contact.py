@@ -30,6 +30,8 @@ import numba as nb
 import numpy as np
 
 from ngf.dem.workshare import COUNT, claim, reset
+from ngf.periodic import (GEOM_ANNULAR, GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN,  # noqa: F401
+                          force_back, image_of)
 
 # indices into the parameter array
 P_KN = 0      # normal stiffness
@@ -39,19 +41,15 @@ P_G0 = 3      # damping: constant part
 P_G1 = 4      # damping: coefficient of sqrt(m_eff)
 P_CLAMP = 5   # 1.0: clamp F_n >= 0
 P_DT = 6      # time step
-P_L = 7       # planar: period along x
-P_COS = 8     # annular: cos Θ (image rotation)
-P_SIN = 9     # annular: sin Θ
+# P_L = 7, P_COS = 8, P_SIN = 9: the periodic cell (ngf.periodic)
 P_SKIN = 10   # Verlet skin
-P_GEOM = 11   # geometry code (GEOM_*)
+# P_GEOM = 11: geometry code (ngf.periodic)
 P_GX = 12     # body acceleration (gravity) on flowing grains, x
 P_GY = 13     # body acceleration, y
 P_CLAMP_FLOOR = 14   # lower bound of F_n: 0 with the clamp, -inf without
 P_KT_SAFE = 15       # k_t, or inf where k_t = 0 (so that a slip sets ξ = 0)
 N_PARAMS = 16
 
-GEOM_PLANAR = 0
-GEOM_ANNULAR = 1
 
 
 def pack_params(material, dt, skin, geom, L=0.0, theta=0.0, gravity=(0.0, 0.0)):
@@ -111,28 +109,6 @@ def contact_law(dx, dy, dvx, dvy, wa, wb, ra, rb, inv_ma, inv_mb, xi, p):
         ft = ftmax if ft > 0.0 else -ftmax
         xi_new = -ft / kt if kt > 0.0 else 0.0
     return True, fn, ft, xi_new, nx, ny, la, lb
-
-
-@nb.njit(cache=True, inline="always")
-def image_of(geom, s, xb, yb, vxb, vyb, p):
-    """Position and velocity of the periodic image ``s`` of grain b."""
-    if s == 0:
-        return xb, yb, vxb, vyb
-    if geom == GEOM_PLANAR:
-        return xb + s * p[P_L], yb, vxb, vyb
-    c = p[P_COS]
-    sn = p[P_SIN] if s > 0 else -p[P_SIN]
-    return (c * xb - sn * yb, sn * xb + c * yb, c * vxb - sn * vyb, sn * vxb + c * vyb)
-
-
-@nb.njit(cache=True, inline="always")
-def force_back(geom, s, fx, fy, p):
-    """Rotate a force computed in the image frame of b back to b's frame."""
-    if s == 0 or geom == GEOM_PLANAR:
-        return fx, fy
-    c = p[P_COS]
-    sn = -p[P_SIN] if s > 0 else p[P_SIN]
-    return c * fx - sn * fy, sn * fx + c * fy
 
 
 @nb.njit(cache=True)

@@ -36,7 +36,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ngf.dem.contact import GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN, image_of, force_back
+from ngf.periodic import force_back, image_of, P_GEOM
 
 # per-grain stress components
 S_XX, S_XY, S_YX, S_YY = 0, 1, 2, 3
