@@ -109,7 +109,7 @@ def test_corrupt_newest_checkpoint_falls_back_to_the_previous(tmp_path):
 
     def save_then_maybe_stop(p, k, state):
         orig(p, k, state)
-        saved.append(state["event"])
+        saved.append(state["sim"].step)
         if len(saved) == 3:
             raise Stop
     ck.save = save_then_maybe_stop
@@ -123,7 +123,7 @@ def test_corrupt_newest_checkpoint_falls_back_to_the_previous(tmp_path):
     raw[100] ^= 0xFF                                   # damage the newest
     path.write_bytes(bytes(raw))
     state = ck.load(path, key)
-    assert state["event"] == saved[1]                  # the previous one
+    assert state["sim"].step == saved[1]              # the previous one
     res = run(cell, mat, seed=1, checkpoint=path, resume=True)
     for k in ref.data_vars:
         np.testing.assert_array_equal(ref[k].values, res[k].values, err_msg=k)

@@ -22,10 +22,18 @@ Minimisation: ``J`` is evaluated on a logarithmic scan of ``A`` over
 minimisation in ``ln A`` (:func:`scipy.optimize.minimize_scalar`).  A minimum
 at the edge of the scan is reported (``status = 2``), not extrapolated.
 
-Interval: bootstrap over the DEM block averages.  With per-block arrays
-``mu_blocks`` and ``I_blocks`` (shape ``(n_blocks, n_r)``) each replicate
-resamples the blocks of every profile with replacement, averages them, and
-refits; without blocks it resamples the selected points.  The interval is
+Noise floor: a profile may carry ``I_floor`` (per point, from
+:func:`ngf.measure.radial_profiles`); points with ``I <= I_floor`` are measured no
+better than zero creep and are left out (counted in ``n_below_floor``), so noise is
+never fitted as creep.
+
+Interval: bootstrap over the DEM block averages.  With replicate profiles
+``mu_boot``, ``I_boot`` (shape ``(n_boot, n_r)``: the profiles recomputed from the
+blocks resampled with replacement, as :func:`ngf.measure.radial_profiles` gives them
+with ``n_boot > 0``) the k-th replicate of every profile is fitted together; with
+per-block arrays ``mu_blocks`` and ``I_blocks`` (shape ``(n_blocks, n_r)``) each
+replicate resamples the blocks of every profile with replacement, averages them, and
+refits; without either it resamples the selected points.  The interval is
 ``A exp(-/+ t s)`` from the spread ``s`` of ln A over the replicate fits with a small-sample
 (Student t, ``n_blocks - 1`` degrees of freedom) correction, or optionally the
 percentile interval (see :func:`fit_A`).  The random stream is
@@ -34,6 +42,12 @@ percentile interval (see :func:`fit_A`).  The random stream is
 Note that ``ln`` of a block mean is biased low by about ``var(ln I)/(2
 n_blocks)``; with 8 blocks of 15 % scatter that is 0.0014 in ``ln I``, well
 inside the interval.
+
+Reliability: :meth:`CalibrationResult.assess` turns the fit's diagnostics — the
+misfit per geometry, the fraction of points above the noise floor, the failed
+bootstrap replicates, the width of the interval, and (given by the caller) the
+stationarity of the runs — into a verdict with reasons in words; the thresholds are
+``THRESHOLDS`` (see :func:`assess`).
 """
 from __future__ import annotations
 
@@ -46,7 +60,20 @@ from ngf.continuum import solve_annular
 from ngf.continuum.annular import _annulus_scales, default_points
 from ngf.continuum.fluidity import BCS, check_rheology
 
-__all__ = ["fit_A", "CalibrationResult", "objective"]
+__all__ = ["fit_A", "CalibrationResult", "objective", "assess", "THRESHOLDS"]
+
+#: The thresholds of :func:`assess`, in ln I where they are misfits: ``ln 2`` is a factor 2 in
+#: I (the level at which NGF describes DEM creep in the literature), ``ln 3`` a factor 3.
+THRESHOLDS = {
+    "rms_good": math.log(2.0),      # overall rms misfit of ln I: fine at or below
+    "rms_poor": math.log(3.0),      # above: do not use A
+    "bias": math.log(2.0),          # |mean residual| of one geometry: one A does not fit them all
+    "resolved": 0.5,                # fraction of the points in the I range above the noise floor
+    "boot_failed": 0.1,             # fraction of failed bootstrap replicates: the interval is doubtful
+    "boot_failed_poor": 0.5,        # ... the interval is meaningless
+    "width": 0.5,                   # relative half-width of the interval: A is poorly constrained
+    "points": 10,                   # fewest points of one geometry
+}
 
 _LOG_FLOOR = -700.0  # ln of the smallest I considered (NGF I = 0 maps here)
 
@@ -73,6 +100,15 @@ class CalibrationResult:
     n_points : int
         DEM points used (all profiles).
     n_points_per_profile : list of int
+    n_below_floor : list of int
+        Points per profile in the I range and the NGF μ range whose I is at or below
+        the noise floor (left out).
+    per_profile : list of dict
+        Per geometry at the optimum: ``n_points``, ``rms`` and ``bias`` (root mean square
+        and mean of ``ln I_DEM − ln I_NGF``), ``resolved`` (fraction of its points in
+        range that lie above the noise floor), and the arrays ``mu``, ``residual``.
+    n_boot_failed : int
+        Bootstrap replicates that failed (edge of ``A_bounds``, no points, no convergence).
     scan_A, scan_objective : ndarray
         The coarse scan.
     bootstrap : ndarray
@@ -89,6 +125,10 @@ class CalibrationResult:
     def rms_log_I(self):
         """Root-mean-square ``ln I`` misfit at the optimum."""
         return math.sqrt(self.objective) if np.isfinite(self.objective) else math.nan
+
+    def assess(self, steady=None, A_ref=None):
+        """Verdict on this calibration (see :func:`assess`)."""
+        return assess(self, steady=steady, A_ref=A_ref)
 
     def __repr__(self):
         lo, hi = self.interval
@@ -118,6 +158,18 @@ class _Profile:
         self.I_err = None
         if p.get("I_err") is not None:
             self.I_err = np.broadcast_to(np.asarray(p["I_err"], dtype=float), I.shape)
+        self.floor = None
+        if p.get("I_floor") is not None:
+            self.floor = np.broadcast_to(np.asarray(p["I_floor"], dtype=float), I.shape)
+        self.boot = None
+        if p.get("mu_boot") is not None or p.get("I_boot") is not None:
+            mb = np.asarray(p.get("mu_boot"), dtype=float)
+            ib = np.asarray(p.get("I_boot"), dtype=float)
+            if not (mb.ndim == 2 and mb.shape == ib.shape and mb.shape[1] == r.size and mb.shape[0] >= 2):
+                raise ParameterError(f"profiles[{idx}]: mu_boot, I_boot shapes {mb.shape}, {ib.shape}; "
+                                     f"expected equal (n_boot >= 2, {r.size})")
+            self.boot = (mb, ib)
+        self.n_units = p.get("n_blocks")
         self.blocks = None
         if p.get("mu_blocks") is not None or p.get("I_blocks") is not None:
             mb = np.asarray(p.get("mu_blocks"), dtype=float)
@@ -157,10 +209,18 @@ class _Profile:
             self._cache[key] = out
         return out
 
-    def select(self, mu, I, I_range, weighted, I_err=None):
-        """Points used: finite, I in I_range, mu inside the NGF range; their weights."""
+    def in_range(self, mu, I, I_range):
+        """Finite points with I in I_range and mu inside the NGF range."""
         ok = np.isfinite(mu) & np.isfinite(I) & (I >= I_range[0]) & (I <= I_range[1])
-        ok &= (mu >= self.mu_lo) & (mu <= self.mu_wall)
+        return ok & (mu >= self.mu_lo) & (mu <= self.mu_wall)
+
+    def above_floor(self, I):
+        return np.ones(I.shape, bool) if self.floor is None else ~(I <= self.floor)
+
+    def select(self, mu, I, I_range, weighted, I_err=None):
+        """Points used: in range (:meth:`in_range`) and above the noise floor of the measured
+        profile; their weights."""
+        ok = self.in_range(mu, I, I_range) & self.above_floor(self.I)
         w = np.ones(int(ok.sum()))
         if weighted and I_err is not None:
             e = I_err[ok]
@@ -324,18 +384,26 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
         return CalibrationResult(A=math.nan, interval=(math.nan, math.nan), objective=math.nan,
                                  status=3, message=f"no DEM points with I in {rng_I} inside the NGF mu range",
                                  n_points=0, n_points_per_profile=counts, scan_A=scan_A,
+                                 n_below_floor=[int(np.sum(pr.in_range(pr.mu, pr.I, rng_I) & ~pr.above_floor(pr.I)))
+                                                for pr in profs], per_profile=[],
                                  scan_objective=np.full(n_scan, np.nan), bootstrap=np.array([]),
-                                 level=level, n_boot=n_boot)
+                                 level=level, n_boot=n_boot, n_boot_failed=0)
     A, J, status, message, scan_J = _minimise(data, scan_A, True, xatol)
 
     boots = []
     n_fail = 0
+    given = all(pr.boot is not None for pr in profs)
+    if given:
+        n_boot = min(pr.boot[0].shape[0] for pr in profs)
     if n_boot > 0 and status in (0, 2):
         rng = np.random.default_rng(seed)
-        for _ in range(n_boot):
+        for b in range(n_boot):
             rep = []
             for pr, mu_sel, _, _ in data:
-                if pr.blocks is not None:
+                if given:
+                    mb, ib = pr.boot
+                    rep.append((pr, *pr.select(mb[b], ib[b], rng_I, False)))
+                elif pr.blocks is not None:
                     mb, ib = pr.blocks
                     k = rng.integers(0, mb.shape[0], mb.shape[0])
                     rep.append((pr, *pr.select(mb[k].mean(axis=0), ib[k].mean(axis=0), rng_I, False)))
@@ -353,11 +421,112 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
                 n_fail += 1
     boots = np.array(boots)
     interval = _interval(A, boots, level, interval_method,
-                         min(pr.blocks[0].shape[0] if pr.blocks is not None else max(c, 2)
-                             for pr, c in zip(profs, counts) if c > 0))
+                         min(_units(pr, c) for pr, c in zip(profs, counts) if c > 0))
     if n_fail:
         message += f"; {n_fail} of {n_boot} bootstrap replicates failed (edge of A_bounds or no points)"
     return CalibrationResult(A=float(A), interval=interval, objective=float(J), status=status,
                              message=message, n_points=int(sum(counts)), n_points_per_profile=counts,
+                             n_below_floor=[int(np.sum(pr.in_range(pr.mu, pr.I, rng_I) & ~pr.above_floor(pr.I)))
+                                            for pr in profs],
+                             per_profile=_per_profile(data, profs, A, rng_I) if np.isfinite(A) else [],
                              scan_A=scan_A, scan_objective=scan_J, bootstrap=boots, level=level,
-                             n_boot=n_boot)
+                             n_boot=n_boot, n_boot_failed=int(n_fail))
+
+
+def _units(pr, count):
+    """Resampled units of a profile for the t interval: its blocks, else its points."""
+    if pr.n_units is not None:
+        return int(pr.n_units)
+    if pr.blocks is not None:
+        return pr.blocks[0].shape[0]
+    return max(count, 2)
+
+
+def _per_profile(data, profs, A, I_range):
+    """Misfit of each geometry at the optimum (see CalibrationResult.per_profile)."""
+    out = []
+    for (pr, mu, lnI, _), p in zip(data, profs):
+        n_range = int(np.sum(pr.in_range(pr.mu, pr.I, I_range)))
+        row = {"R": pr.R, "n_points": int(mu.size), "resolved": (mu.size / n_range) if n_range else math.nan,
+               "rms": math.nan, "bias": math.nan, "mu": mu, "residual": np.zeros(0)}
+        curve = pr.curve(A)
+        if mu.size and curve is not None:
+            res = lnI - np.interp(mu, *curve)
+            row.update(rms=float(np.sqrt(np.mean(res ** 2))), bias=float(np.mean(res)), residual=res)
+        out.append(row)
+    return out
+
+
+def assess(result, steady=None, A_ref=None, thresholds=None):
+    """A verdict on a calibration: ``{"verdict", "reasons", "summary", "checks"}``.
+
+    ``verdict`` is ``"reliable"``, ``"caution"`` (use with the stated reservations) or
+    ``"unreliable"`` (do not use A); ``reasons`` lists each failed check in words.  The
+    checks, with ``THRESHOLDS``: the minimiser converged inside ``A_bounds``; the overall
+    rms misfit of ln I (≤ ln 2 good, > ln 3 unreliable); each geometry's mean residual (a
+    bias beyond ln 2: one A does not describe every geometry) and number of points; the
+    fraction of points above the noise floor; the failed bootstrap replicates; the
+    relative half-width of the interval; and, when the caller passes ``steady`` (a list of
+    (name, bool) for the runs), that every run passed its stationarity test.  ``summary``
+    is one line: A, its interval, the verdict and, with ``A_ref`` (e.g. the paper's value),
+    whether it lies inside the interval.
+    """
+    th = dict(THRESHOLDS)
+    th.update(thresholds or {})
+    bad, warn = [], []
+    A = result.A
+    lo, hi = result.interval
+    if result.status != 0 or not np.isfinite(A):
+        bad.append(f"the fit did not converge inside A_bounds ({result.message})")
+    rms = result.rms_log_I
+    if np.isfinite(rms):
+        if rms > th["rms_poor"]:
+            bad.append(f"the misfit is large: rms of ln I = {rms:.2f} (a factor {math.exp(rms):.1f} in I; "
+                       f"above ln 3 = {th['rms_poor']:.2f})")
+        elif rms > th["rms_good"]:
+            warn.append(f"the misfit is moderate: rms of ln I = {rms:.2f} (a factor {math.exp(rms):.1f} in I; "
+                        f"above ln 2 = {th['rms_good']:.2f})")
+    for p in getattr(result, "per_profile", []):
+        name = f"R = {p['R']:g}"
+        if p["n_points"] < th["points"]:
+            warn.append(f"{name}: only {p['n_points']} points above the noise floor in the I range")
+        if np.isfinite(p["bias"]) and abs(p["bias"]) > th["bias"]:
+            warn.append(f"{name}: the DEM creep is {'above' if p['bias'] > 0 else 'below'} the NGF curve by a "
+                        f"factor {math.exp(abs(p['bias'])):.1f} on average (one A does not fit every geometry)")
+        if np.isfinite(p["resolved"]) and p["resolved"] < th["resolved"]:
+            warn.append(f"{name}: {100 * (1 - p['resolved']):.0f} % of its points in the I range are below the "
+                        "noise floor")
+    nb = getattr(result, "n_boot", 0) or 0
+    nf = getattr(result, "n_boot_failed", 0) or 0
+    if nb:
+        frac = nf / nb
+        if frac > th["boot_failed_poor"]:
+            bad.append(f"{nf} of {nb} bootstrap replicates failed: the interval means nothing")
+        elif frac > th["boot_failed"]:
+            warn.append(f"{nf} of {nb} bootstrap replicates failed: the interval is doubtful")
+    if np.isfinite(lo) and np.isfinite(hi) and A > 0:
+        half = 0.5 * (hi - lo) / A
+        if half > th["width"]:
+            warn.append(f"A is poorly constrained: the interval spans ±{100 * half:.0f} %")
+    elif nb:
+        warn.append("no interval (no successful bootstrap replicate)")
+    for name, ok in (steady or []):
+        if not ok:
+            warn.append(f"{name} did not pass its stationarity test: A may still move with a longer transient")
+    verdict = "unreliable" if bad else ("caution" if warn else "reliable")
+    iv = f" [{lo:.2f}, {hi:.2f}]" if np.isfinite(lo) and np.isfinite(hi) else ""
+    line = f"A = {A:.2f}{iv}" if np.isfinite(A) else "A: no value"
+    words = {"reliable": "reliable", "caution": "use with caution", "unreliable": "do not use"}[verdict]
+    line += f", {words}"
+    if steady is not None and all(ok for _, ok in steady):
+        line += ", steady"
+    if np.isfinite(rms):
+        line += f", rms ln I {rms:.2f}"
+    if A_ref is not None and np.isfinite(lo) and np.isfinite(hi):
+        inside = lo <= A_ref <= hi
+        line += f"; the paper's {A_ref:.2f} is {'inside' if inside else 'outside'} the interval"
+    reasons = bad + warn
+    if reasons:
+        line += " (" + "; ".join(reasons) + ")"
+    return {"verdict": verdict, "reasons": reasons, "summary": line,
+            "checks": {"rms_log_I": rms, "boot_failed": nf, "n_boot": nb}}

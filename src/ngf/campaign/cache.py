@@ -16,8 +16,9 @@ from pathlib import Path
 import numpy as np
 
 #: bump when a change of the engine changes the numbers a run produces or the variables
-#: a run file holds (4: the kinetic stress profiles)
-ENGINE_REVISION = 4
+#: a run file holds (4: the kinetic stress profiles; 5: the transient's blocks, the
+#: displacement flow, records on the snapshot lattice, the stationarity test)
+ENGINE_REVISION = 5
 
 
 def canonical(spec):

@@ -1,67 +1,135 @@
 """Recording a run: wall time series, per-block profiles, final configuration.
 
-:class:`RunRecorder` is fed by the run loop (``record()`` every record interval,
-``snapshot()`` at each snapshot) and turns everything into one
-``xarray.Dataset`` whose attributes hold every input parameter, the seed and
-the package version.  Samplers coarse-grain the live state with the functions
-of :mod:`ngf.measure` and keep only per-block sums.
+:class:`RunRecorder` is fed by the run loop (``start()`` where sampling begins,
+``record()`` every record interval, ``snapshot()`` at each snapshot) and turns
+everything into one ``xarray.Dataset`` whose attributes hold every input parameter,
+the seed and the package version.  Samplers coarse-grain the live state with the
+functions of :mod:`ngf.measure` and keep only per-block sums.
+
+Blocks.  Sampling runs in blocks of ``n_snapshots / n_blocks`` snapshots from the first
+whole block inside the transient to the end of the run, one snapshot per record interval.
+The last ``n_blocks`` blocks are the averaging window (dimension ``block``, the
+variables every analysis uses); the blocks before it are kept as the record of the
+transient (dimension ``transient_block``, the same variables with the prefix
+``transient_``, in single precision), from which the stationarity of the window is
+judged and any later window can be analysed.
+
+Mean flow.  Beside the snapshot means of the velocity (Eq. 7 at each snapshot,
+``v_theta`` / ``v_x``), every block holds the time mean of the flow from the grains'
+displacements between consecutive snapshots (``v_theta_disp`` / ``v_x_disp``,
+:func:`ngf.measure.profiles.radial_displacement_sums`): each grain's velocity is
+integrated over every step, so the thermal noise of the snapshots averages out and the
+slow creep far from the driving wall is resolved.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ngf import __version__
-from ngf.dem.walls import W_F1X, W_F1Y, W_F2X, W_F2Y, W_VY, W_X, W_Y
-from ngf.measure.profiles import grain_stress, kinetic_stress, radial_sums, strip_profiles
+from ngf.dem.walls import W_X, W_Y, W_VY
+from ngf.measure.profiles import (grain_stress, kinetic_stress, radial_displacement_sums,
+                                  radial_sums, strip_displacement_sums, strip_profiles)
 
 
 KINETIC = "kinetic (streaming) stress {} about the block's mean flow (compression > 0)"
+DISP = "time mean of the {} velocity over the block, from the grains' displacements between snapshots (centre velocity)"
+
+
+class _Block:
+    """The sums of one block of snapshots."""
+
+    def __init__(self, n_rows, n_grid, n_loads):
+        self.sums = np.zeros((n_rows, n_grid))
+        self.disp = np.zeros((2, n_grid))
+        self.nsnap = 0
+        self.load_sums = np.zeros(n_loads)
+        self.load_steps = 0
+        self.wall = 0.0          # sum of the controlled wall's position at the snapshots
+        self.step_end = 0
 
 
 class _BlockSampler:
-    """What both samplers share: the block of each snapshot, the grain stresses, and the
-    time means of the wall loads ``LOADS`` over each block's stretch of the window.
+    """What both samplers share: blocks of snapshots, the grain stresses, the displacement
+    flow, and the time means of the wall loads ``LOADS`` over each block's stretch.
 
-    The wall loads are integrated over every step of the window (from the interval means
-    of the records, weighted by their lengths), not sampled at the snapshots: the load on
-    a wall of rigid grains fluctuates by several times its mean from step to step.  A
-    block's stretch is the time from the previous block's last snapshot to its own last
-    snapshot.
+    The wall loads are integrated over every step of a block (from the interval means of
+    the records, weighted by their lengths), not sampled at the snapshots: the load on a
+    wall of rigid grains fluctuates by several times its mean from step to step.  Records
+    fall on the snapshot steps, so each record interval lies inside one block.
     """
 
     LOADS = ()
+    ROWS = 13
 
-    def __init__(self, sim, n_blocks, n_snapshots):
+    def __init__(self, sim, per_block, interval_steps):
         self.sim = sim
-        self.n_blocks = n_blocks
-        self.n_snapshots = n_snapshots
-        self.count = 0
-        self.sums = None
-        self.nsnap = np.zeros(n_blocks)
-        self.load_sums = np.zeros((n_blocks, len(self.LOADS)))
-        self.load_steps = np.zeros(n_blocks)
+        self.per_block = int(per_block)
+        self.dt_snap = interval_steps * sim.dt
+        self.blocks = []
+        self.cur = None
+        self.grid = None
+        self.px = self.py = None
+
+    # -- the run loop's calls ------------------------------------------------------------
+    def start(self):
+        """Sampling begins: the grid of the profiles and the reference positions."""
+        st = self.sim.st
+        self.grid = self._grid()
+        self.px = np.zeros(st.n_flow)
+        self.py = np.zeros(st.n_flow)
+        g = st.gid[:st.n_flow]
+        self.px[g] = st.x[:st.n_flow]
+        self.py[g] = st.y[:st.n_flow]
 
     def interval(self, loads, steps):
-        """Add ``steps`` steps of window time with the interval-mean ``loads`` (a dict) to
-        the block of the next snapshot."""
-        b = min(self.count, self.n_snapshots - 1) * self.n_blocks // self.n_snapshots
-        self.load_sums[b] += [loads[k] * steps for k in self.LOADS]
-        self.load_steps[b] += steps
+        """Add ``steps`` steps with the interval-mean ``loads`` (a dict) to the current block."""
+        b = self._current()
+        b.load_sums += [loads[k] * steps for k in self.LOADS]
+        b.load_steps += steps
 
-    def _load_means(self):
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return self.load_sums / self.load_steps[:, None]
-
-    def _next(self):
-        """(block of this snapshot, per-grain stress); blocks as even as possible."""
+    def snapshot(self):
         sim = self.sim
         st, nl = sim.st, sim.nl
-        b = self.count * self.n_blocks // self.n_snapshots
+        b = self._current()
         sig = grain_stress(st.x, st.y, st.rad, st.rad_final, nl.start, nl.nbr, nl.img, nl.fn,
                            nl.ft, sim.p)
-        self.nsnap[b] += 1
-        self.count += 1
-        return b, sig
+        b.sums += self._profiles(sig)
+        self._displacements(b.disp)
+        b.wall += sim.W[W_Y]
+        b.nsnap += 1
+        if b.nsnap == self.per_block:
+            b.step_end = sim.step
+            self.blocks.append(b)
+            self.cur = None
+
+    # -- helpers -------------------------------------------------------------------------
+    def _current(self):
+        if self.cur is None:
+            self.cur = _Block(self.ROWS, self.grid.size, len(self.LOADS))
+        return self.cur
+
+    def _load_means(self, blocks):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.array([b.load_sums / b.load_steps if b.load_steps else
+                             np.full(len(self.LOADS), np.nan) for b in blocks]).reshape(len(blocks), len(self.LOADS))
+
+    def _disp_velocity(self, blocks):
+        num = np.array([b.disp[1] for b in blocks])
+        den = np.array([b.disp[0] for b in blocks]) * self.dt_snap
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(den > 0, num / np.where(den > 0, den, 1.0), np.nan)
+
+    def split(self):
+        """(window blocks, transient blocks): the last ``n_blocks`` complete blocks, the rest."""
+        nb_ = self.sim.cell.n_blocks
+        done = self.blocks
+        return done[-nb_:], done[:-nb_] if len(done) > nb_ else []
+
+    def _stack(self, blocks):
+        """(snapshots per block as a column, the summed profile rows) of ``blocks``."""
+        n = np.array([b.nsnap for b in blocks], float)[:, None]
+        s = np.array([b.sums for b in blocks]).reshape(len(blocks), self.ROWS, self.grid.size)
+        return n, s
 
 
 class PlanarSampler(_BlockSampler):
@@ -69,46 +137,45 @@ class PlanarSampler(_BlockSampler):
 
     LOADS = ("F2X", "F2Y")
 
-    def __init__(self, sim, n_blocks, n_snapshots):
-        super().__init__(sim, n_blocks, n_snapshots)
-        self.yg = None
-        self.wall_y = np.zeros(n_blocks)
+    def _grid(self):
+        h = self.sim.cell.dy
+        top = 1.25 * self.sim.W[W_Y] + 2.0
+        return np.arange(0.0, top + h, h)
 
-    def snapshot(self):
-        sim = self.sim
-        st = sim.st
-        if self.yg is None:
-            h = sim.cell.dy
-            top = 1.25 * sim.W[W_Y] + 2.0
-            self.yg = np.arange(0.0, top + h, h)
-            self.sums = np.zeros((self.n_blocks, 13, self.yg.size))
-        b, sig = self._next()
-        self.sums[b] += strip_profiles(self.yg, st.n_flow, st.y, st.rad_final, st.vx, st.vy, st.w,
-                                       sig, st.mass, sim.cell.width, True)
-        self.wall_y[b] += sim.W[W_Y]
+    def _profiles(self, sig):
+        st = self.sim.st
+        return strip_profiles(self.grid, st.n_flow, st.y, st.rad_final, st.vx, st.vy, st.w, sig,
+                              st.mass, self.sim.cell.width, True)
 
-    def variables(self):
-        n = self.nsnap[:, None]
-        s = self.sums
+    def _displacements(self, out):
+        st = self.sim.st
+        strip_displacement_sums(self.grid, st.n_flow, st.x, st.y, st.gid, self.px, self.py,
+                                st.rad_final, self.sim.cell.width, out)
+
+    def variables(self, blocks):
+        n, s = self._stack(blocks)
         with np.errstate(invalid="ignore", divide="ignore"):
             vx = np.where(s[:, 3] > 0, s[:, 1] / np.where(s[:, 3] > 0, s[:, 3], 1), np.nan)
         kxx, kxy, kyy = kinetic_stress(s)
-        fx, fy = self._load_means().T
+        fx, fy = self._load_means(blocks).T
+        nsnap = n[:, 0]
         dims = ("block", "y")
         return {
             "phi": (dims, s[:, 0] / n, {"long_name": "packing fraction"}),
-            "v_x": (dims, vx, {"long_name": "mean velocity along the flow", "units": "d sqrt(P_w/m)"}),
+            "v_x": (dims, vx, {"long_name": "mean velocity along the flow at the snapshots (Eq. 7, rigid-body field)",
+                               "units": "d sqrt(P_w/m)"}),
+            "v_x_disp": (dims, self._disp_velocity(blocks), {"long_name": DISP.format("x"), "units": "d sqrt(P_w/m)"}),
             "sigma_xx": (dims, s[:, 4] / n, {"long_name": "contact stress xx (compression > 0)", "units": "P_w"}),
             "sigma_xy": (dims, s[:, 5] / n, {"long_name": "contact shear stress (symmetric part)", "units": "P_w"}),
             "sigma_yy": (dims, s[:, 6] / n, {"long_name": "contact stress yy (compression > 0)", "units": "P_w"}),
             "sigma_k_xx": (dims, kxx / n, {"long_name": KINETIC.format("xx"), "units": "P_w"}),
             "sigma_k_xy": (dims, kxy / n, {"long_name": KINETIC.format("xy"), "units": "P_w"}),
             "sigma_k_yy": (dims, kyy / n, {"long_name": KINETIC.format("yy"), "units": "P_w"}),
-            "block_wall_y": (("block",), self.wall_y / self.nsnap, {"long_name": "mean top-wall centre height", "units": "d"}),
+            "block_wall_y": (("block",), np.array([b.wall for b in blocks]) / nsnap,
+                             {"long_name": "mean top-wall centre height", "units": "d"}),
             "block_wall_shear_force": (("block",), fx, {"long_name": "x load on the top wall, time mean over the block", "units": "P_w d"}),
             "block_wall_normal_force": (("block",), fy, {"long_name": "y load on the top wall, time mean over the block", "units": "P_w d"}),
-            "block_snapshots": (("block",), self.nsnap.astype(np.int64), {}),
-        }, {"y": ("y", self.yg, {"units": "d", "long_name": "height above the bottom wall centres"})}
+        }, ("y", self.grid, {"units": "d", "long_name": "height above the bottom wall centres"})
 
 
 class AnnularSampler(_BlockSampler):
@@ -117,46 +184,45 @@ class AnnularSampler(_BlockSampler):
 
     LOADS = ("T1", "P2")
 
-    def __init__(self, sim, n_blocks, n_snapshots):
-        super().__init__(sim, n_blocks, n_snapshots)
-        self.rg = None
-        self.Ro = np.zeros(n_blocks)
+    def _grid(self):
+        h = self.sim.cell.dr
+        return np.arange(self.sim.cell.R, 1.1 * self.sim.W[W_Y] + 2.0 + h, h)
 
-    def snapshot(self):
-        sim = self.sim
-        st, cell = sim.st, sim.cell
-        if self.rg is None:
-            h = cell.dr
-            self.rg = np.arange(cell.R, 1.1 * sim.W[W_Y] + 2.0 + h, h)
-            self.sums = np.zeros((self.n_blocks, 13, self.rg.size))
-        b, sig = self._next()
-        self.sums[b] += radial_sums(self.rg, st.n_flow, st.x, st.y, st.rad_final, st.vx, st.vy,
-                                    st.w, sig, st.mass, cell.theta, True)
-        self.Ro[b] += sim.W[W_Y]
+    def _profiles(self, sig):
+        st, cell = self.sim.st, self.sim.cell
+        return radial_sums(self.grid, st.n_flow, st.x, st.y, st.rad_final, st.vx, st.vy, st.w, sig,
+                           st.mass, cell.theta, True)
 
-    def variables(self):
-        n = self.nsnap[:, None]
-        s = self.sums
+    def _displacements(self, out):
+        st = self.sim.st
+        radial_displacement_sums(self.grid, st.n_flow, st.x, st.y, st.gid, self.px, self.py,
+                                 st.rad_final, self.sim.cell.theta, out)
+
+    def variables(self, blocks):
+        n, s = self._stack(blocks)
         with np.errstate(invalid="ignore", divide="ignore"):
             vt = np.where(s[:, 2] > 0, s[:, 1] / np.where(s[:, 2] > 0, s[:, 2], 1), np.nan)
         krr, krt, ktt = kinetic_stress(s)
-        torque, radial = self._load_means().T
+        torque, radial = self._load_means(blocks).T
+        nsnap = n[:, 0]
         dims = ("block", "r")
-        nb_ = self.nsnap
         return {
             "phi": (dims, s[:, 0] / n, {"long_name": "packing fraction"}),
-            "v_theta": (dims, vt, {"long_name": "orthoradial velocity (Eq. 7)", "units": "d sqrt(P_w/m)"}),
+            "v_theta": (dims, vt, {"long_name": "orthoradial velocity at the snapshots (Eq. 7, rigid-body field)",
+                                   "units": "d sqrt(P_w/m)"}),
+            "v_theta_disp": (dims, self._disp_velocity(blocks), {"long_name": DISP.format("orthoradial"),
+                                                                  "units": "d sqrt(P_w/m)"}),
             "sigma_rr": (dims, s[:, 3] / n, {"long_name": "contact stress rr (Eq. 9, compression > 0)", "units": "P_w"}),
             "sigma_tt": (dims, s[:, 4] / n, {"long_name": "contact stress θθ", "units": "P_w"}),
             "sigma_rt": (dims, s[:, 5] / n, {"long_name": "contact stress rθ (symmetric part)", "units": "P_w"}),
             "sigma_k_rr": (dims, krr / n, {"long_name": KINETIC.format("rr"), "units": "P_w"}),
             "sigma_k_tt": (dims, ktt / n, {"long_name": KINETIC.format("θθ"), "units": "P_w"}),
             "sigma_k_rt": (dims, krt / n, {"long_name": KINETIC.format("rθ"), "units": "P_w"}),
-            "block_Ro": (("block",), self.Ro / nb_, {"long_name": "mean outer-wall radius", "units": "d"}),
+            "block_Ro": (("block",), np.array([b.wall for b in blocks]) / nsnap,
+                         {"long_name": "mean outer-wall radius", "units": "d"}),
             "block_torque": (("block",), torque, {"long_name": "torque of the grains on the inner wall about the axis, time mean over the block", "units": "P_w d²"}),
             "block_radial_load": (("block",), radial, {"long_name": "outward radial load on the outer wall, time mean over the block", "units": "P_w d"}),
-            "block_snapshots": (("block",), nb_.astype(np.int64), {}),
-        }, {"r": ("r", self.rg, {"units": "d", "long_name": "distance from the axis"})}
+        }, ("r", self.grid, {"units": "d", "long_name": "distance from the axis"})
 
 
 LOAD_NAMES = ("F1X", "F1Y", "F2X", "F2Y", "T1", "T2", "P2")
@@ -168,24 +234,33 @@ class RunRecorder:
         self.sch = sch
         cell = sim.cell
         cls = AnnularSampler if cell.kind == "annular" else PlanarSampler
-        self.sampler = cls(sim, cell.n_blocks, cell.n_snapshots)
+        self.sampler = cls(sim, sch["per_block"], sch["interval"])
         self.series = []
         self.grow_end = 0          # step at which the grains reached full size
         self.last_step = 0         # step of the previous record
+        self.decisions = []        # the stationarity tests of an extended transient
+
+    def start(self):
+        self.sampler.start()
+        self.last_step = self.sim.step
 
     def record(self):
         sim = self.sim
         loads, nc = sim.take_loads()
         W = sim.W
         self.series.append([sim.step * sim.dt, W[W_X], W[W_Y], W[W_VY], *loads, nc])
-        # the part of this record's interval inside the averaging window
-        inside = sim.step - max(self.last_step, self.sch["n_steady"])
+        # the part of this record's interval inside the sampled stretch
+        inside = sim.step - max(self.last_step, self.sch["sample_start"])
         self.last_step = sim.step
-        if inside > 0:
+        if inside > 0 and self.sampler.grid is not None:
             self.sampler.interval(dict(zip(LOAD_NAMES, loads)), inside)
 
     def snapshot(self):
         self.sampler.snapshot()
+
+    @property
+    def blocks_done(self):
+        return len(self.sampler.blocks)
 
     def dataset(self, wall_time=float("nan")):
         import xarray as xr
@@ -216,11 +291,28 @@ class RunRecorder:
                 "bottom_shear_force": (rec, col["F1X"], {"units": "P_w d"}),
                 "bottom_normal_force": (rec, col["F1Y"], {"units": "P_w d"}),
             })
-        prof, coords = self.sampler.variables()
-        data_vars.update(prof)
-        data_vars["block_duration"] = (("block",), self.sampler.load_steps * sim.dt,
-                                       {"long_name": "window time of the block (its wall-load means)",
-                                        "units": "sqrt(m/P_w)"})
+        smp = self.sampler
+        window, transient = smp.split()
+        coords = {}
+        for blocks, prefix, dim in ((window, "", "block"), (transient, "transient_", "transient_block")):
+            if not blocks:
+                continue
+            prof, grid = smp.variables(blocks)
+            coords[grid[0]] = (grid[0], grid[1], grid[2])
+            for name, (dims, arr, attrs) in prof.items():
+                arr = np.asarray(arr)
+                if prefix:
+                    arr = arr.astype(np.float32)
+                data_vars[prefix + name] = ((dim,) + tuple(dims[1:]), arr, attrs)
+            ends = np.array([b.step_end for b in blocks])
+            steps = np.array([b.load_steps for b in blocks], float)
+            data_vars[prefix + "block_snapshots"] = ((dim,), np.array([b.nsnap for b in blocks], np.int64), {})
+            data_vars[prefix + "block_duration"] = ((dim,), steps * sim.dt, {
+                "long_name": "time of the block (its wall-load means)", "units": "sqrt(m/P_w)"})
+            data_vars[prefix + "block_time_end"] = ((dim,), ends * sim.dt, {
+                "long_name": "time at the block's last snapshot", "units": "sqrt(m/P_w)"})
+            data_vars[prefix + "block_travel_end"] = ((dim,), ends * sim.dt * cell.V, {
+                "long_name": "wall travel at the block's last snapshot", "units": "d"})
         g = ("grain",)
         data_vars.update({
             "final_x": (g, st.x.copy()), "final_y": (g, st.y.copy()),
@@ -230,39 +322,61 @@ class RunRecorder:
         })
         attrs = run_attrs(sim)
         n_steps = sim.step
+        per = smp.per_block * self.sch["interval"]
+        start = window[0].step_end - per if window else self.sch["window_start"]
         attrs.update({"steps": int(n_steps), "n_grains": int(st.n_flow), "n_wall_grains": int(st.n - st.n_flow),
                       "wall_time_s": float(wall_time),
                       "grain_steps_per_s": float(st.n_flow * n_steps / wall_time) if wall_time > 0 else float("nan"),
-                      "neighbor_rebuilds": int(sim.nl.builds), "growth_end_step": int(self.grow_end)})
+                      "neighbor_rebuilds": int(sim.nl.builds), "growth_end_step": int(self.grow_end),
+                      "window_start_travel": float(start * sim.dt * cell.V),
+                      "transient_extensions": int(len(self.decisions))})
+        import json
+
+        attrs["transient_tests"] = json.dumps(self.decisions)
         ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
-        if cell.kind == "annular":
-            from ngf.measure.radial import annular_summary
-
-            for k, v in annular_summary(ds).items():
-                ds[k] = ((), v)
-        else:
-            from ngf.measure.bulk import planar_bulk
-
-            bulk = planar_bulk(ds)
-            for k in ("mu", "I", "P", "tau", "gamma_dot", "phi"):
-                ds[f"bulk_{k}"] = ((), bulk[k])
-                ds[f"bulk_{k}_err"] = ((), bulk[k + "_err"])
-            total = planar_bulk(ds, stress="total")
-            for k in ("mu", "I", "P", "tau"):
-                ds[f"bulk_{k}_total"] = ((), total[k], {"long_name": f"bulk {k} of the contact + kinetic stress"})
-                ds[f"bulk_{k}_total_err"] = ((), total[k + "_err"])
-            grains = planar_bulk(ds, average="grains")
-            for k in ("I", "P"):
-                ds[f"bulk_{k}_grains"] = ((), grains[k], {"long_name": f"bulk {k} of the contact stress per unit grain area (σ/φ)"})
-                ds[f"bulk_{k}_grains_err"] = ((), grains[k + "_err"])
-            fx, fy = ds["block_wall_shear_force"].values, ds["block_wall_normal_force"].values
-            if np.isfinite(fx).all() and np.isfinite(fy).all():
-                w = self.sampler.load_steps
-                mu_b = np.abs(fx) / fy
-                ds["wall_mu"] = ((), float(abs(np.sum(w * fx)) / np.sum(w * fy)),
-                                 {"long_name": "top-wall shear over normal load, time means over the window"})
-                ds["wall_mu_err"] = ((), float(mu_b.std(ddof=1) / np.sqrt(mu_b.size)) if mu_b.size > 1 else float("nan"))
+        if window and len(window) == cell.n_blocks:
+            add_summaries(ds)
         return ds
+
+
+def add_summaries(ds):
+    """The summary scalars of a run file (its cell's bulk or wall values, with block errors)
+    and the stationarity test of its window (attribute ``stationarity``, JSON; ``steady``)."""
+    import json
+
+    from ngf.measure.stationarity import stationarity
+
+    test = stationarity(ds)
+    ds.attrs["stationarity"] = json.dumps(test, allow_nan=True)
+    ds["steady"] = ((), np.int8(test["steady"]), {"long_name": "1: the window passed the stationarity test "
+                                                  "(ngf.measure.stationarity), 0: a monitored quantity drifts"})
+    if ds.attrs["cell_kind"] == "annular":
+        from ngf.measure.radial import annular_summary
+
+        for k, v in annular_summary(ds).items():
+            ds[k] = ((), v)
+        return
+    from ngf.measure.bulk import planar_bulk
+
+    bulk = planar_bulk(ds)
+    for k in ("mu", "I", "P", "tau", "gamma_dot", "phi"):
+        ds[f"bulk_{k}"] = ((), bulk[k])
+        ds[f"bulk_{k}_err"] = ((), bulk[k + "_err"])
+    total = planar_bulk(ds, stress="total")
+    for k in ("mu", "I", "P", "tau"):
+        ds[f"bulk_{k}_total"] = ((), total[k], {"long_name": f"bulk {k} of the contact + kinetic stress"})
+        ds[f"bulk_{k}_total_err"] = ((), total[k + "_err"])
+    grains = planar_bulk(ds, average="grains")
+    for k in ("I", "P"):
+        ds[f"bulk_{k}_grains"] = ((), grains[k], {"long_name": f"bulk {k} of the contact stress per unit grain area (σ/φ)"})
+        ds[f"bulk_{k}_grains_err"] = ((), grains[k + "_err"])
+    fx, fy = ds["block_wall_shear_force"].values, ds["block_wall_normal_force"].values
+    if np.isfinite(fx).all() and np.isfinite(fy).all():
+        w = ds["block_duration"].values
+        mu_b = np.abs(fx) / fy
+        ds["wall_mu"] = ((), float(abs(np.sum(w * fx)) / np.sum(w * fy)),
+                         {"long_name": "top-wall shear over normal load, time means over the window"})
+        ds["wall_mu_err"] = ((), float(mu_b.std(ddof=1) / np.sqrt(mu_b.size)) if mu_b.size > 1 else float("nan"))
 
 
 def run_attrs(sim):

@@ -286,20 +286,48 @@ def contact_pressure(sim):
 
 
 def schedule(cell, dt):
-    """Steps of the transient, snapshot interval and growth for a cell and Δt."""
+    """Steps of the protocol for a cell and Δt.
+
+    ``n_steady`` transient steps, then ``n_snapshots`` snapshots every ``interval`` steps
+    (the window, ``n_total`` steps in all).  Snapshots are grouped in blocks of
+    ``per_block``; sampling starts at ``sample_start``, the earliest step from which whole
+    blocks fill the transient up to the window (the transient's blocks).  Records (the wall
+    time series) fall every ``interval`` steps on the same lattice.  With
+    ``cell.steady == "test"`` the run may go on past ``n_total`` by ``extend_steps`` at a
+    time, up to ``n_max`` (the wall travel ``travel_max``).
+    """
     t_steady = cell.travel_steady / cell.V
     t_avg = cell.travel_average / cell.V
     interval = max(1, int(round(t_avg / dt / cell.n_snapshots)))
     n_steady = int(round(t_steady / dt))
+    per_block = cell.n_snapshots // cell.n_blocks
+    block_steps = per_block * interval
+    sample_start = n_steady - (n_steady // block_steps) * block_steps
+    n_total = n_steady + interval * cell.n_snapshots
+    extend_blocks = max(1, cell.n_blocks // 2)
+    n_max = n_total
+    if cell.steady == "test":
+        n_cap = int(round(cell.travel_max / cell.V / dt))
+        n_max = max(n_total, sample_start + (n_cap - sample_start) // block_steps * block_steps)
     grow_time = min(cell.grow_time, 0.25 * t_steady) if cell.grow_fraction < 1 else 0.0
     n_grow = int(round(grow_time / dt))
-    return {"n_steady": n_steady, "interval": interval,
-            "n_total": n_steady + interval * cell.n_snapshots, "n_grow": n_grow}
+    return {"n_steady": n_steady, "interval": interval, "n_total": n_total, "n_grow": n_grow,
+            "per_block": per_block, "block_steps": block_steps, "sample_start": sample_start,
+            "window_start": n_steady, "extend_steps": extend_blocks * block_steps, "n_max": n_max}
 
 
 def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFAULT_SKIN,
         progress=False, sim=None, threads=1, checkpoint=None, checkpoint_every=60.0, resume=False):
     """Run the whole protocol (SPEC §5) and return an ``xarray.Dataset``.
+
+    Order of work, event by event (an event is a record step, every ``interval`` steps):
+    advance the engine to the event (in growth stages while the grains grow), check the
+    numerical health, record the wall loads, then start sampling (at ``sample_start``) or
+    take a snapshot (after it), then checkpoint when due.  At the end of the window, a run
+    with ``cell.steady == "test"`` tests the stationarity of its window
+    (:func:`ngf.measure.stationarity`) and, while the test fails and the wall has not yet
+    travelled ``cell.travel_max``, goes on by half a window: the window slides to the last
+    ``n_blocks`` blocks, and every test made is recorded in the output.
 
     Parameters
     ----------
@@ -345,28 +373,31 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
         sch = schedule(cell, sim.dt)
         rec = RunRecorder(sim, sch)
         f = cell.grow_fraction
-        loop = {"event": 0, "scale": f if sch["n_grow"] else 1.0, "wall0": cell.wall_position(sim.W),
-                "elapsed": 0.0}
+        loop = {"stop": sch["n_total"], "scale": f if sch["n_grow"] else 1.0,
+                "wall0": cell.wall_position(sim.W), "elapsed": 0.0}
+        if sch["sample_start"] == 0:
+            rec.start()
     nf = sim.st.n_flow
-    stop = ck.StopRequest() if checkpoint is not None else None
+    stop_req = ck.StopRequest() if checkpoint is not None else None
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=sch["n_total"] * nf, initial=sim.step * nf, unit="grain-step",
+        bar = tqdm(total=loop["stop"] * nf, initial=sim.step * nf, unit="grain-step",
                    unit_scale=True, dynamic_ncols=True, desc=f"{cell.kind} V={cell.V:g}",
                    smoothing=0.1)
     t0 = time.perf_counter()
     last_ck = t0
-    events = _events(sch)
     # a growth stage lasts at least two contact times, so that overlaps relax between stages
     grow_every = max(sch["n_grow"] // GROW_STAGES, int(round(2.0 / sim.dt_fraction))) if sch["n_grow"] else 0
     f = cell.grow_fraction
     scale = loop["scale"]
     wall0 = loop["wall0"]
+    stop = loop["stop"]
+    iv = sch["interval"]
     try:
-        for k in range(loop["event"], len(events)):
-            target, kind = events[k]
+        while sim.step < stop:
+            target = sim.step + iv - (sim.step - sch["sample_start"]) % iv   # the next record step
             while sim.step < target:
                 nxt = target
                 if scale < 1.0:
@@ -385,22 +416,27 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
                     if scale >= 1.0:
                         rec.grow_end = sim.step
             check_health(sim, wall0)      # stop a broken run before it records anything
-            if kind == "record":
-                rec.record()
-            else:
-                rec.record()
+            rec.record()
+            if sim.step == sch["sample_start"]:
+                rec.start()
+            elif sim.step > sch["sample_start"]:
                 rec.snapshot()
-            if checkpoint is not None:
+            if sim.step >= stop:
+                stop = _extend(rec, cell, sch, stop)
+                if bar is not None and stop * nf > bar.total:
+                    bar.total = stop * nf
+                    bar.refresh()
+            if checkpoint is not None and sim.step < stop:
                 now = time.perf_counter()
-                if stop.requested or now - last_ck >= checkpoint_every:
-                    ck.save(checkpoint, key, {"sim": sim, "rec": rec, "event": k + 1, "scale": scale,
+                if stop_req.requested or now - last_ck >= checkpoint_every:
+                    ck.save(checkpoint, key, {"sim": sim, "rec": rec, "stop": stop, "scale": scale,
                                               "wall0": wall0, "elapsed": loop["elapsed"] + now - t0})
                     last_ck = now
-                if stop.requested:
-                    raise KeyboardInterrupt(f"stopped by signal {stop.requested}; checkpoint in {checkpoint}")
+                if stop_req.requested:
+                    raise KeyboardInterrupt(f"stopped by signal {stop_req.requested}; checkpoint in {checkpoint}")
     finally:
-        if stop is not None:
-            stop.restore()
+        if stop_req is not None:
+            stop_req.restore()
         if bar is not None:
             bar.close()
     wall = loop["elapsed"] + time.perf_counter() - t0
@@ -410,15 +446,20 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
     return ds
 
 
-def _events(sch):
-    """Sorted (step, kind) events: records every interval, snapshots in the window."""
-    iv = sch["interval"]
-    ev = {}
-    for s in range(iv, sch["n_total"] + 1, iv):
-        ev[s] = "record"
-    for k in range(1, sch["n_total"] // iv + 1):
-        s = sch["n_steady"] + k * iv
-        if s > sch["n_total"]:
-            break
-        ev[s] = "snapshot"
-    return sorted(ev.items())
+def _extend(rec, cell, sch, stop):
+    """The step the run now ends at: ``stop`` (it ends), or later (the transient is extended).
+
+    Only with ``cell.steady == "test"``: while the window fails the stationarity test and
+    the cap ``n_max`` is not reached, the run goes on by ``extend_steps``.  Each test is
+    appended to ``rec.decisions``.
+    """
+    if cell.steady != "test" or stop >= sch["n_max"]:
+        return stop
+    from ngf.measure.stationarity import stationarity
+
+    verdict = stationarity(rec.dataset())
+    if verdict["steady"]:
+        return stop
+    rec.decisions.append({"step": int(stop), "travel": stop * rec.sim.dt * cell.V,
+                          "failed": verdict["failed"]})
+    return min(stop + sch["extend_steps"], sch["n_max"])

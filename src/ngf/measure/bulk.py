@@ -1,10 +1,10 @@
 """Bulk averages of the planar cell (SPEC §6).
 
 Over the bulk — the gap without ``exclude`` diameters next to each wall surface —
-per block of snapshots: shear stress τ = |⟨σ_xy⟩|, pressure P = ⟨(σ_xx + σ_yy)/2⟩,
-shear rate γ̇ = slope of a straight-line fit of v_x(y), packing fraction φ;
-then μ = τ/P and I = γ̇ d sqrt(m/P) (2D; d = m = 1).  Values are the mean over
-blocks and errors the standard error of that mean (sample std / sqrt(n_blocks)).
+per block of snapshots: shear stress ⟨σ_xy⟩, pressure P = ⟨(σ_xx + σ_yy)/2⟩,
+the slope of a straight-line fit of v_x(y), packing fraction φ; the window values are
+the means of these over the blocks, and from them τ = |⟨σ_xy⟩|, γ̇ = |slope|, μ = τ/P
+and I = γ̇ d sqrt(m/P) (2D; d = m = 1), with delete-one-block jackknife errors.
 
 ``stress="contact"`` (the default, SPEC §6 and the paper) uses the contact stress
 alone; ``stress="total"`` adds the kinetic (streaming) stress ⟨ρ v'⊗v'⟩ recorded
@@ -35,18 +35,23 @@ def _bulk_mask(y, lo, hi):
 
 
 def block_bulk(y, vx, sxx, sxy, syy, phi, y_lo, y_hi, average="area"):
-    """Bulk values of one block of profiles (1-D arrays on the grid y)."""
+    """Bulk values of one block of profiles (1-D arrays on the grid y).
+
+    Besides the derived ``mu, I, gamma_dot`` of the block alone, returns the linear ones
+    the window means are taken of: ``slope`` (signed dv_x/dy), ``sigma_xy`` (signed),
+    ``P``, ``phi``.
+    """
     m = _bulk_mask(y, y_lo, y_hi)
     if m.sum() < 3:
         raise ValueError("bulk region holds fewer than 3 grid points")
     # the profiles are per unit area of the cell; per unit area of the grains, divide by φ
     per = float(np.mean(phi[m])) if average == "grains" else 1.0
     P = float(np.mean(0.5 * (sxx[m] + syy[m]))) / per
-    tau = float(abs(np.mean(sxy[m]))) / per
-    slope = float(np.polyfit(y[m], vx[m], 1)[0])
-    gd = abs(slope)
-    return {"tau": tau, "P": P, "gamma_dot": gd, "phi": float(np.mean(phi[m])),
-            "mu": tau / P, "I": gd / np.sqrt(P)}
+    sig = float(np.mean(sxy[m])) / per
+    ok = m & np.isfinite(vx)
+    slope = float(np.polyfit(y[ok], vx[ok], 1)[0]) if ok.sum() >= 3 else float("nan")
+    return {"tau": abs(sig), "sigma_xy": sig, "P": P, "slope": slope, "gamma_dot": abs(slope),
+            "phi": float(np.mean(phi[m])), "mu": abs(sig) / P, "I": abs(slope) / np.sqrt(P)}
 
 
 def mean_err(v):
@@ -54,6 +59,25 @@ def mean_err(v):
     if v.size < 2:
         return float(v.mean()), float("nan")
     return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size))
+
+
+def jackknife(fn, n):
+    """Delete-one jackknife standard errors of the values of ``fn(index array)``.
+
+    ``fn`` maps the indices of the blocks to use to a dict of arrays (or numbers); returns
+    the dict of their standard errors, ``sqrt((n−1)/n Σ_j (x_(j) − x̄)²)`` over the n
+    leave-one-out estimates ``x_(j)`` (NaN with fewer than 2 blocks).
+    """
+    idx = np.arange(n)
+    if n < 2:
+        return {k: np.full(np.shape(v), np.nan) for k, v in fn(idx).items()}
+    loo = [fn(np.delete(idx, j)) for j in range(n)]
+    out = {}
+    for k in loo[0]:
+        x = np.array([np.asarray(d[k], float) for d in loo])
+        with np.errstate(invalid="ignore"):
+            out[k] = np.sqrt((n - 1) / n * np.sum((x - x.mean(axis=0)) ** 2, axis=0))
+    return out
 
 
 def stress_fields(ds, names, stress):
@@ -73,8 +97,8 @@ def stress_fields(ds, names, stress):
     return out
 
 
-def planar_bulk(ds, exclude=None, stress="contact", average="area"):
-    """Bulk μ, I, P, γ̇, φ with block-average errors from a planar run Dataset.
+def planar_bulk(ds, exclude=None, stress="contact", average="area", flow="disp"):
+    """Bulk μ, I, P, γ̇, φ with jackknife errors from a planar run Dataset.
 
     Parameters
     ----------
@@ -88,29 +112,56 @@ def planar_bulk(ds, exclude=None, stress="contact", average="area"):
     average : {"area", "grains"}
         Stress per unit area of the region (default, the continuum stress) or per
         unit area of the grains (σ/φ); see the module docstring.
+    flow : {"disp", "snapshots"}
+        The velocity profile: the time mean from the grains' displacements (default,
+        files of ngf ≥ 0.2) or the snapshot means.
 
     Returns
     -------
     dict with ``mu, mu_err, I, I_err, P, P_err, tau, tau_err, gamma_dot,
-    gamma_dot_err, phi, phi_err, n_blocks`` and ``blocks`` (per-block values).
+    gamma_dot_err, phi, phi_err, I_floor, n_blocks`` and ``blocks`` (per-block values).
+    The window values come from the window means of the linear quantities (the velocity
+    slope, σ_xy, P, φ; with ``average="grains"`` the window's stress over the window's φ),
+    never from means of per-block ratios or ``|·|``; errors are
+    delete-one-block jackknife errors; ``I_floor`` is the noise floor of I (as in
+    :mod:`ngf.measure.radial`).
     """
+    from ngf.measure.radial import Z_FLOOR
+
     if exclude is None:
         exclude = float(ds.attrs["cell_exclude"])
     y = ds["y"].values
     r_wall = float(ds.attrs.get("cell_wall_radius", 1.0))
     check_choice("average", average, AVERAGE)
+    check_choice("flow", flow, ("disp", "snapshots"))
+    vname = "v_x_disp" if flow == "disp" and "v_x_disp" in ds else "v_x"
     sxx, sxy, syy = stress_fields(ds, ("xx", "xy", "yy"), stress)
-    blocks = []
+    blocks, area = [], []
     for b in range(ds.sizes["block"]):
         y_top = float(ds["block_wall_y"].values[b])
         lo = r_wall + exclude                 # bottom wall centres at y = 0
         hi = y_top - r_wall - exclude
-        blocks.append(block_bulk(y, ds["v_x"].values[b], sxx[b], sxy[b], syy[b],
-                                 ds["phi"].values[b], lo, hi, average))
-    out = {"n_blocks": len(blocks), "exclude": float(exclude), "stress": stress, "average": average}
+        args = (y, ds[vname].values[b], sxx[b], sxy[b], syy[b], ds["phi"].values[b], lo, hi)
+        blocks.append(block_bulk(*args, average))
+        area.append(blocks[-1] if average == "area" else block_bulk(*args, "area"))
+    lin = {k: np.array([b[k] for b in area]) for k in ("slope", "sigma_xy", "P", "phi")}
+
+    def window(sel):
+        m = {k: float(np.mean(v[sel])) for k, v in lin.items()}
+        if average == "grains":          # the window's stress over the window's packing fraction
+            m["P"] /= m["phi"]
+            m["sigma_xy"] /= m["phi"]
+        return {"mu": abs(m["sigma_xy"]) / m["P"], "I": abs(m["slope"]) / np.sqrt(m["P"]),
+                "P": m["P"], "tau": abs(m["sigma_xy"]), "gamma_dot": abs(m["slope"]), "phi": m["phi"],
+                "slope": m["slope"]}
+
+    nb = len(blocks)
+    full = window(np.arange(nb))
+    err = jackknife(window, nb)
+    out = {"n_blocks": nb, "exclude": float(exclude), "stress": stress, "average": average, "flow": vname}
     for key in ("mu", "I", "P", "tau", "gamma_dot", "phi"):
-        m, e = mean_err([b[key] for b in blocks])
-        out[key] = m
-        out[key + "_err"] = e
+        out[key] = float(full[key])
+        out[key + "_err"] = float(err[key])
+    out["I_floor"] = float(Z_FLOOR * err["slope"] / np.sqrt(full["P"]))
     out["blocks"] = blocks
     return out

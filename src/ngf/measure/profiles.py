@@ -230,6 +230,92 @@ def radial_sums(rg, nf, x, y, rad, vx, vy, w, sig, mass, theta, rigid):
     return out
 
 
+@nb.njit(cache=True)
+def radial_displacement_sums(rg, nf, x, y, gid, px, py, rad, theta, out):
+    """Add one snapshot interval of the displacement flow to ``out`` (2, len(rg)).
+
+    For each flowing grain i (grain number ``gid[i]`` in the previous positions ``px, py``):
+    its turn Δθ_i about the axis since the previous snapshot, unwrapped across the seam (the
+    multiple of Θ nearest to the raw turn is removed, so |Δθ_i| < Θ/2 is required), and its
+    mean distance r̄_i = (r_prev + r_now)/2 from the axis; with ψ_i(r) at r̄_i::
+
+        out[0] += ψ_i(r),    out[1] += 2 sin(ψ_i/2) r̄_i Δθ_i
+
+    Over the intervals of a block, ``Σ out[1] / (Δt Σ out[0])`` is the time mean of Eq. 7
+    with the centre velocity, in which each grain's velocity is integrated exactly (its
+    displacement) instead of sampled at the snapshots.  ``px, py`` are then set to the
+    current positions.
+    """
+    m = rg.shape[0]
+    h = rg[1] - rg[0]
+    for i in range(nf):
+        g = gid[i]
+        xa, ya = px[g], py[g]
+        xb, yb = x[i], y[i]
+        dth = math.atan2(xa * yb - ya * xb, xa * xb + ya * yb)
+        dth -= theta * math.floor(dth / theta + 0.5)
+        ri = 0.5 * (math.sqrt(xa * xa + ya * ya) + math.sqrt(xb * xb + yb * yb))
+        px[g] = xb
+        py[g] = yb
+        Ri = rad[i]
+        lo = int(math.ceil((ri - Ri - rg[0]) / h))
+        hi = int(math.floor((ri + Ri - rg[0]) / h))
+        if lo < 0:
+            lo = 0
+        if hi > m - 1:
+            hi = m - 1
+        for k in range(lo, hi + 1):
+            r = rg[k]
+            if r <= 0.0:
+                continue
+            cs = (r * r + ri * ri - Ri * Ri) / (2.0 * ri * r)
+            if cs >= 1.0:
+                continue
+            psi = 2.0 * math.pi if cs <= -1.0 else 2.0 * math.acos(cs)
+            out[0, k] += psi
+            out[1, k] += 2.0 * math.sin(0.5 * psi) * ri * dth
+
+
+@nb.njit(cache=True)
+def strip_displacement_sums(yg, nf, x, y, gid, px, py, rad, length, out):
+    """Add one snapshot interval of the displacement flow to ``out`` (2, len(yg)).
+
+    The planar form of :func:`radial_displacement_sums`: each flowing grain's displacement
+    Δx_i along the flow since the previous snapshot (less the multiple of the period
+    ``length`` nearest to it, so |Δx_i| < length/2 is required) and its chord c_i(y) at the
+    mean height ȳ_i::
+
+        out[0] += c_i(y),    out[1] += c_i(y) Δx_i
+
+    ``Σ out[1] / (Δt Σ out[0])`` over a block is the time mean of v_x(y) (centre velocity).
+    ``px, py`` are then set to the current positions.
+    """
+    m = yg.shape[0]
+    h = yg[1] - yg[0]
+    for i in range(nf):
+        g = gid[i]
+        dx = x[i] - px[g]
+        dx -= length * math.floor(dx / length + 0.5)
+        yi = 0.5 * (y[i] + py[g])
+        px[g] = x[i]
+        py[g] = y[i]
+        r = rad[i]
+        lo = int(math.ceil((yi - r - yg[0]) / h))
+        hi = int(math.floor((yi + r - yg[0]) / h))
+        if lo < 0:
+            lo = 0
+        if hi > m - 1:
+            hi = m - 1
+        for k in range(lo, hi + 1):
+            dy = yg[k] - yi
+            c2 = r * r - dy * dy
+            if c2 <= 0.0:
+                continue
+            c = 2.0 * math.sqrt(c2)
+            out[0, k] += c
+            out[1, k] += c * dx
+
+
 # rows of strip_profiles / radial_sums holding the kinetic-stress sums
 K_RHO, K_M1, K_M2, K_11, K_12, K_22 = 7, 8, 9, 10, 11, 12
 

@@ -1,52 +1,99 @@
 """Derived radial profiles of the annular cell and its wall stress (SPEC §6).
 
-From the per-block ψ-weighted sums stored in a run (``v_theta``, ``sigma_rr``,
-``sigma_tt``, ``sigma_rt``, ``phi`` on the grid ``r``): each block is smoothed by a
-central moving average of width d, then
+From the per-block ψ-weighted profiles stored in a run (``v_theta_disp`` or
+``v_theta``, ``sigma_rr``, ``sigma_tt``, ``sigma_rt``, ``phi`` on the grid ``r``), each
+block smoothed by a central moving average of width d:
 
-    P = (σ_rr + σ_θθ)/2,   τ = |σ_rθ|,   μ = τ/P,
-    γ̇ = |dv_θ/dr − v_θ/r|,   I = γ̇ d sqrt(m/P),
+* the window means of the *linear* fields — velocity, stresses, packing fraction — over
+  the blocks;
+* from them, and only from them, the derived profiles::
 
-and the mean over blocks with the standard error of that mean.  The inner-wall
-shear stress is ``S_w = |T| / (R² Θ)`` from the torque T of the grains on the
-inner wall about the axis; torque balance in steady flow reads
-``r² Θ σ_rθ(r) = |T|``, i.e. ``r² |σ_rθ(r)| = S_w R²`` (for the whole stress: with
-``stress="total"`` the kinetic stress recorded beside the contact stress is added;
-the default ``"contact"`` is the paper's).  ``average="grains"`` divides the stress
-by the packing fraction φ(r) (the stress per unit area of the grains, see
-:mod:`ngf.measure.bulk`); the default ``"area"`` is Eq. 9 as the paper writes it.
+      P = (σ_rr + σ_θθ)/2,   τ = |σ_rθ|,   μ = τ/P,
+      s = dv_θ/dr − v_θ/r (signed),   γ̇ = |s|,   I = γ̇ d sqrt(m/P);
+
+  so the noise of a block's velocity never passes through ``|·|`` (taking ``|dv/dr − v/r|``
+  block by block and averaging would bias γ̇ upward wherever the noise is comparable to
+  the signal, the creeping zone);
+* standard errors of every profile by the delete-one-block jackknife;
+* the noise floor of I, ``I_floor = Z_FLOOR · se(s) / sqrt(P)``: below it the measured
+  shear rate does not differ from zero at about 95 % confidence, and a point there says
+  nothing about the creep (``creep_resolved`` is False).
+
+The velocity is by default the time mean from the grains' displacements
+(``flow="disp"``, files of ngf ≥ 0.2: every step of the window counts, not only the
+snapshots); ``flow="snapshots"`` uses the snapshot means of Eq. 7 (the only choice for
+older files).
+
+The inner-wall shear stress is ``S_w = |T| / (R² Θ)`` from the torque T of the grains on
+the inner wall about the axis; torque balance in steady flow reads ``r² Θ σ_rθ(r) = |T|``,
+i.e. ``r² |σ_rθ(r)| = S_w R²`` (for the whole stress: with ``stress="total"`` the kinetic
+stress recorded beside the contact stress is added; the default ``"contact"`` is the
+paper's).  ``average="grains"`` divides the stress by the packing fraction φ(r) (the
+stress per unit area of the grains, see :mod:`ngf.measure.bulk`; the window's stress over
+the window's φ, so μ is the same); the default ``"area"`` is Eq. 9 as the paper writes it.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ngf.errors import check_choice
-from ngf.measure.bulk import AVERAGE, mean_err, stress_fields
+from ngf.measure.bulk import AVERAGE, jackknife, mean_err, stress_fields
 from ngf.measure.profiles import moving_average
+
+#: the noise floor of I in standard errors of the shear rate (two-sided ~95 %)
+Z_FLOOR = 2.0
+FLOWS = ("disp", "snapshots")
 
 
 def shear_rate_polar(r, v, axis=-1):
     """γ̇ = |dv/dr − v/r| on a uniform grid (second-order central differences)."""
+    return np.abs(shear_rate_signed(r, v, axis))
+
+
+def shear_rate_signed(r, v, axis=-1):
+    """s = dv/dr − v/r on a uniform grid (second-order central differences)."""
     h = r[1] - r[0]
-    return np.abs(np.gradient(v, h, axis=axis) - v / r)
+    return np.gradient(v, h, axis=axis) - v / r
 
 
 def _blocks(ds, name):
     return np.asarray(ds[name].values, float)
 
 
-def radial_profiles(ds, smooth=None, stress="contact", average="area"):
-    """Smoothed radial profiles with block errors from an annular run Dataset.
+def velocity_name(ds, flow="disp"):
+    """The per-block velocity variable ``flow`` selects in ``ds`` (see the module notes)."""
+    check_choice("flow", flow, FLOWS)
+    if flow == "disp" and "v_theta_disp" in ds:
+        return "v_theta_disp"
+    return "v_theta"
+
+
+def derived(r, v, srt, P):
+    """(μ, I, s) from window means of v_θ, σ_rθ and P on the grid r (any leading axes)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = shear_rate_signed(r, v)
+        return np.abs(srt) / P, np.abs(s) / np.sqrt(P), s
+
+
+def radial_profiles(ds, smooth=None, stress="contact", average="area", flow="disp", n_boot=0,
+                    seed=0):
+    """Smoothed radial profiles with jackknife errors from an annular run Dataset.
 
     Returns a dict of 1-D arrays on ``r`` (restricted to the gap between the wall
-    surfaces, ``R + r_wall ≤ r ≤ min(R_o) − r_wall``): ``v_theta, sigma_rr,
-    sigma_tt, sigma_rt, P, tau, mu, gamma_dot, I, phi`` and ``<name>_err``,
-    per-block arrays ``<name>_blocks`` (shape (n_blocks, n_r)) for
-    ``mu, I, P, v_theta``, and the scalars of :func:`annular_summary`.
+    surfaces, ``R + r_wall ≤ r ≤ min(R_o) − r_wall``): ``v_theta, sigma_rr, sigma_tt,
+    sigma_rt, P, tau, mu, gamma_dot, I, phi`` and ``<name>_err``; ``shear_rate`` (signed
+    s) and ``I_floor``, ``creep_resolved``; per-block arrays ``<name>_blocks`` (shape
+    (n_blocks, n_r)) of the linear fields ``v_theta, sigma_rt, P`` and of the per-block
+    ``mu, I`` (each block on its own: noisy, for diagnostics only); with ``n_boot > 0``,
+    ``mu_boot, I_boot`` (shape (n_boot, n_r)), the profiles of ``n_boot`` resamplings of
+    the blocks with replacement (``numpy.random.default_rng(seed)``), for the calibration's
+    bootstrap; and the scalars of :func:`annular_summary` plus ``n_blocks`` and ``flow``
+    (the velocity variable used).
     ``stress``: ``"contact"`` (default) or ``"total"`` (contact + kinetic);
     ``average``: ``"area"`` (default, Eq. 9) or ``"grains"`` (σ/φ).
     """
     check_choice("average", average, AVERAGE)
+    vname = velocity_name(ds, flow)
     r = ds["r"].values
     h = r[1] - r[0]
     width = float(ds.attrs.get("cell_smooth", 1.0)) if smooth is None else float(smooth)
@@ -55,29 +102,59 @@ def radial_profiles(ds, smooth=None, stress="contact", average="area"):
     rw = float(ds.attrs.get("cell_wall_radius", 1.0))
     ro_min = float(np.min(ds["block_Ro"].values))
     keep = (r >= R + rw) & (r <= ro_min - rw)
-    vt = sm(_blocks(ds, "v_theta"))
+    vt = sm(_blocks(ds, vname))
     srr, stt, srt = (sm(f) for f in stress_fields(ds, ("rr", "tt", "rt"), stress))
     phi = sm(_blocks(ds, "phi"))
-    if average == "grains":
-        with np.errstate(invalid="ignore", divide="ignore"):
-            srr, stt, srt = (np.where(phi > 0, f / np.where(phi > 0, phi, 1.0), np.nan) for f in (srr, stt, srt))
+    grains = average == "grains"
     P = 0.5 * (srr + stt)
-    tau = np.abs(srt)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mu = tau / P
-        gd = shear_rate_polar(r, vt)
-        I = gd / np.sqrt(P)
-    fields = {"v_theta": vt, "sigma_rr": srr, "sigma_tt": stt, "sigma_rt": srt, "P": P, "tau": tau,
-              "mu": mu, "gamma_dot": gd, "I": I, "phi": phi}
-    out = {"r": r[keep]}
+    linear = {"v_theta": vt, "sigma_rr": srr, "sigma_tt": stt, "sigma_rt": srt, "P": P, "phi": phi}
     nb = vt.shape[0]
-    for k, f in fields.items():
-        f = f[:, keep]
+
+    def profiles(sel):
+        """Every profile from the window means over the blocks ``sel`` (an index array)."""
         with np.errstate(invalid="ignore", divide="ignore"):
-            out[k] = f.mean(axis=0)
-            out[k + "_err"] = f.std(axis=0, ddof=1) / np.sqrt(nb) if nb > 1 else np.full(f.shape[1], np.nan)
-        if k in ("mu", "I", "P", "v_theta", "sigma_rt"):
-            out[k + "_blocks"] = f
+            m = {k: np.nanmean(f[sel], axis=0) for k, f in linear.items()}
+            if grains:       # the window's stress over the window's packing fraction
+                ph = np.where(m["phi"] > 0, m["phi"], np.nan)
+                for k in ("sigma_rr", "sigma_tt", "sigma_rt", "P"):
+                    m[k] = m[k] / ph
+        mu, I, s = derived(r, m["v_theta"], m["sigma_rt"], m["P"])
+        m.update(tau=np.abs(m["sigma_rt"]), mu=mu, I=I, gamma_dot=np.abs(s), shear_rate=s)
+        return m
+
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)     # all-NaN columns outside the packing
+        full = profiles(np.arange(nb))
+        err = jackknife(profiles, nb)
+    out = {"r": r[keep]}
+    for k, f in full.items():
+        out[k] = f[keep]
+        if k in err:
+            out[k + "_err"] = err[k][keep]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out["I_floor"] = Z_FLOOR * out["shear_rate_err"] / np.sqrt(out["P"])
+    out["creep_resolved"] = np.isfinite(out["I"]) & (out["I"] > out["I_floor"])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if grains:
+            ph = np.where(phi > 0, phi, np.nan)
+            srt, P = srt / ph, P / ph
+        mu_b, I_b, _ = derived(r, vt, srt, P)
+    for k, f in (("v_theta", vt), ("sigma_rt", srt), ("P", P), ("mu", mu_b), ("I", I_b)):
+        out[k + "_blocks"] = f[:, keep]
+    if n_boot > 0:
+        rng = np.random.default_rng(seed)
+        mb, ib = [], []
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            for _ in range(int(n_boot)):
+                p = profiles(rng.integers(0, nb, nb))
+                mb.append(p["mu"][keep])
+                ib.append(p["I"][keep])
+        out["mu_boot"], out["I_boot"] = np.array(mb), np.array(ib)
+    out["n_blocks"] = int(nb)
+    out["flow"] = vname
     out.update(annular_summary(ds))
     return out
 

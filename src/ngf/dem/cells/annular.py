@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass
 import numba as nb
 import numpy as np
 
+from ngf.dem.cells.protocol import check_protocol
 from ngf.dem.contact import GEOM_ANNULAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
 from ngf.dem.walls import N_W, N_WP, W_P2, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_R, WP_VW
@@ -46,6 +47,7 @@ class AnnularCell:
         Radial grid spacing of the profiles [d].
     smooth : float
         Width of the central moving average of the profiles [d] (default d).
+    steady, travel_max : as for :class:`ngf.dem.PlanarCell` (the travel of the inner wall)
     """
 
     R: float = 25.0
@@ -63,6 +65,8 @@ class AnnularCell:
     grow_time: float = 5.0
     dr: float = 0.1
     smooth: float = 1.0
+    steady: str = "fixed"
+    travel_max: float = 3000.0
 
     kind = "annular"
     geom = GEOM_ANNULAR
@@ -78,10 +82,6 @@ class AnnularCell:
         c("sector", 0.0, 0.25, lo_open=True)
         c("V", 0.0, 100.0, lo_open=True)
         c("Ro_factor", 1.2, 100.0)
-        c("travel_steady", 0.0, 1e7)
-        c("travel_average", 0.0, 1e7, lo_open=True)
-        c("n_snapshots", 2, 10**6, integer=True)
-        c("n_blocks", 2, 1000, integer=True)
         c("gp", 0.0, 1e3, lo_open=True)
         c("P_w", 0.0, 1e6, lo_open=True)
         c("packing", 0.1, 0.85)
@@ -89,8 +89,7 @@ class AnnularCell:
         c("grow_time", 0.0, 1e6)
         c("dr", 0.001, 1.0)
         c("smooth", 0.0, 10.0)
-        if self.n_snapshots < self.n_blocks:
-            raise ParameterError(f"n_snapshots = {self.n_snapshots}: must be at least n_blocks = {self.n_blocks}")
+        check_protocol(self, (self.R + WALL_RADIUS) * self.theta)
         if self.R * self.theta / (2 * WALL_RADIUS) < 2:
             raise ParameterError(f"R = {self.R!r}: the inner wall of the sector holds fewer than 2 wall grains "
                                  f"of diameter {2 * WALL_RADIUS:g} (need R·Θ ≥ {4 * WALL_RADIUS:g})")

@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ngf.dem.cells.protocol import check_protocol
 from ngf.dem.contact import GEOM_PLANAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
 from ngf.dem.walls import N_W, N_WP, W_F2Y, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_VW
@@ -52,6 +53,12 @@ class PlanarCell:
         Duration of the growth [sqrt(m/P_w)], capped at a quarter of the transient.
     dy : float
         Grid spacing of the profiles across the gap [d].
+    steady : {"fixed", "test"}
+        ``"fixed"``: the window starts after ``travel_steady`` (the paper's protocol);
+        ``"test"``: the transient is then extended by half a window at a time while the
+        window fails the stationarity test (:func:`ngf.measure.stationarity`).
+    travel_max : float
+        With ``steady = "test"``: the most wall travel [d] of the whole run (the cap).
     """
 
     V: float = 0.5
@@ -68,6 +75,8 @@ class PlanarCell:
     grow_fraction: float = 0.75
     grow_time: float = 5.0
     dy: float = 0.1
+    steady: str = "fixed"
+    travel_max: float = 3000.0
 
     kind = "planar"
     geom = GEOM_PLANAR
@@ -77,10 +86,6 @@ class PlanarCell:
         c("V", 0.0, 100.0, lo_open=True)
         c("gap", 4.0, 10000.0)
         c("width", 8.0, 100000.0)
-        c("travel_steady", 0.0, 1e7)
-        c("travel_average", 0.0, 1e7, lo_open=True)
-        c("n_snapshots", 2, 10**6, integer=True)
-        c("n_blocks", 2, 1000, integer=True)
         c("exclude", 0.0, 1e4)
         c("gp", 0.0, 1e3, lo_open=True)
         c("P_w", 0.0, 1e6, lo_open=True)
@@ -88,8 +93,7 @@ class PlanarCell:
         c("grow_fraction", 0.3, 1.0)
         c("grow_time", 0.0, 1e6)
         c("dy", 0.001, 1.0)
-        if self.n_snapshots < self.n_blocks:
-            raise ParameterError(f"n_snapshots = {self.n_snapshots}: must be at least n_blocks = {self.n_blocks}")
+        check_protocol(self, self.width)
         if 2 * self.exclude + 3 * self.dy >= self.gap:
             raise ParameterError(f"exclude = {self.exclude!r}: leaves no bulk in a gap of {self.gap!r} "
                                  f"(allowed range [0, {self.gap / 2 - 2 * self.dy:.3g}))")

@@ -1,0 +1,187 @@
+"""Is the window of a run steady?  A test on the run's own blocks (SPEC §5).
+
+The paper takes the flow as steady after a wall travel of 100; in the annulus's creeping
+zone that is not so (docs/calibration.md).  This module decides it from the data.
+
+Each monitored quantity ``q`` has one value per block of snapshots.  The window's ``n``
+blocks are compared with the ``n`` blocks before it — the *previous stretch*, the record
+of the transient that every run keeps (``transient_*`` variables).  Where fewer than
+``n // 2`` blocks of it are recorded after the grains reached full size, the window's first
+half is compared with its second half instead.  For the two parts ``a`` (earlier) and
+``b`` (later)::
+
+    Δ = (mean(q_b) − mean(q_a)) / |mean(q_window)|
+    se(Δ) = sqrt(τ s_a²/n_a + τ s_b²/n_b) / |mean(q_window)|
+
+with ``s²`` the block variance of each part and ``τ`` the integrated autocorrelation time
+of the blocks (in blocks, ≥ 1), estimated from both parts together after each part's own
+mean is removed (so that a drift does not pass for slow noise): ``τ = 1 + 2 Σ ρ_k`` over
+the lags until the first ``ρ_k ≤ 0`` (the initial positive sequence), ``k ≤ n_total/3``.
+The creep far from the driving wall comes in bursts that last several blocks; without
+``τ`` the test would call every burst a drift.
+
+A quantity *drifts* when ``|Δ| > z se(Δ)``, with ``z`` the two-sided normal quantile at
+level ``alpha / m`` for ``m`` monitored quantities (Bonferroni: the chance that a steady
+run fails the test is at most ``alpha``, default 0.05).  The run is *steady* when no
+quantity drifts.  The quantities:
+
+* annulus: the inner-wall stress ``S_w``, the outer radius ``R_o``, and the creep flux —
+  the mean of ``v_θ`` over the radii where the window's ``I`` lies in each decade of the
+  calibration range (5·10⁻⁴ … 5·10⁻³ and 5·10⁻³ … 5·10⁻², above the noise floor);
+* planar: the top-wall stress ratio, the top-wall height, the bulk shear rate and the bulk
+  pressure.
+
+The result is a dict (JSON-ready): ``steady`` (bool), ``failed`` (names of drifting
+quantities), ``method`` ("previous stretch" or "window halves"), ``z`` and, per quantity,
+``delta``, ``se``, ``tau``, ``n_before``, ``n_window``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+ALPHA = 0.05
+#: the decades of I whose creep flux is monitored (the calibration range, SPEC §8)
+CREEP_BANDS = ((5e-4, 5e-3), (5e-3, 5e-2))
+
+
+def integrated_autocorrelation(x, kmax=None):
+    """τ = 1 + 2 Σ ρ_k (initial positive sequence) of a series, in samples; ≥ 1."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    n = x.size
+    if n < 4:
+        return 1.0
+    x = x - x.mean()
+    c0 = float(np.dot(x, x)) / n
+    if c0 <= 0:
+        return 1.0
+    kmax = max(1, n // 3) if kmax is None else kmax
+    tau = 1.0
+    for k in range(1, kmax + 1):
+        rho = float(np.dot(x[:-k], x[k:])) / n / c0
+        if rho <= 0:
+            break
+        tau += 2.0 * rho
+    return max(1.0, tau)
+
+
+def compare(before, window, scale=None):
+    """The change of a block series between ``before`` and ``window`` (see the module notes).
+
+    Returns ``(delta, se, tau)``; ``scale`` (default the window's mean) sets the unit of Δ.
+    """
+    a = np.asarray(before, float)
+    b = np.asarray(window, float)
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if a.size < 2 or b.size < 2:
+        return math.nan, math.nan, math.nan
+    sc = abs(float(np.mean(b))) if scale is None else abs(float(scale))
+    if not sc > 0:
+        return math.nan, math.nan, math.nan
+    tau = integrated_autocorrelation(np.concatenate([a - a.mean(), b - b.mean()]))
+    se = math.sqrt(tau * (a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)) / sc
+    return (float(b.mean() - a.mean()) / sc, se, tau)
+
+
+def test_series(series, n_window, n_before, tolerance=None, alpha=ALPHA):
+    """Steadiness of block series ``{name: values}`` (time order, the window last).
+
+    ``n_before``: how many blocks before the window to compare with (0: the window's halves);
+    ``tolerance``: ``{name: smallest relative change that counts}`` (default 0).
+    """
+    tolerance = tolerance or {}
+    z = _z(alpha, len(series))
+    method = "previous stretch" if n_before > 0 else "window halves"
+    out = {"steady": True, "failed": [], "method": method, "z": z, "alpha": alpha, "quantities": {}}
+    for name, q in series.items():
+        q = np.asarray(q, float)
+        win = q[-n_window:]
+        if n_before > 0:
+            before = q[-n_window - n_before:-n_window]
+            scale = np.mean(win)
+        else:
+            half = n_window // 2
+            before, win, scale = win[:half], win[half:], np.mean(win)
+        d, se, tau = compare(before, win, scale)
+        tol = float(tolerance.get(name, 0.0))
+        drift = bool(np.isfinite(d) and np.isfinite(se) and abs(d) > z * se and abs(d) > tol)
+        out["quantities"][name] = {"delta": d, "se": se, "tau": tau, "tolerance": tol, "drift": drift,
+                                   "n_before": int(len(before)), "n_window": int(len(win))}
+        if drift:
+            out["steady"] = False
+            out["failed"].append(name)
+    return out
+
+
+def _z(alpha, m):
+    from scipy.stats import norm
+
+    return float(norm.ppf(1.0 - alpha / (2.0 * max(1, m))))
+
+
+#: the smallest relative change of each monitored quantity that counts as a drift: S_w by
+#: 2 % (below the error of S_w over a window of the paper's length, 3–4 %), the cell's
+#: packing fraction by 0.2 % (0.0016 in φ: a tenth of its fall across the calibration range
+#: of I), the creep flux by 25 % (ln I by 0.22, well inside the scatter of A's fit)
+TOLERANCE = {"S_w": 0.02, "phi_cell": 0.002, "creep": 0.25,
+             "wall_mu": 0.02, "wall_y": 0.002, "gamma_dot": 0.05, "P": 0.02}
+
+
+def stationarity(ds, alpha=ALPHA, tolerance=None):
+    """The stationarity test of a run's window (see the module notes); a JSON-ready dict."""
+    from ngf.measure.blocks import all_blocks, growth_end_time
+
+    tol = dict(TOLERANCE)
+    tol.update(tolerance or {})
+    n = int(ds.attrs["cell_n_blocks"])
+    allb = all_blocks(ds)
+    nb = allb.sizes["block"]
+    t_start = allb["block_time_end"].values - allb["block_duration"].values
+    full = t_start >= growth_end_time(ds) - 1e-9
+    before = int(min(n, np.sum(full[:nb - n]))) if nb > n else 0
+    if before < n // 2:
+        before = 0
+    if ds.attrs["cell_kind"] == "annular":
+        series, tols = _annular_series(ds, allb, tol)
+    else:
+        series, tols = _planar_series(allb, tol)
+    out = test_series(series, n, before, tols, alpha)
+    out["window_start_travel"] = float(ds.attrs.get("window_start_travel", float("nan")))
+    return out
+
+
+def _annular_series(ds, allb, tol):
+    from ngf.measure.radial import radial_profiles
+
+    R = float(ds.attrs["cell_R"])
+    theta = float(ds.attrs["cell_theta"])
+    ro = allb["block_Ro"].values
+    series = {"S_w": np.abs(allb["block_torque"].values) / (R * R * theta),
+              # the packing fraction of the cell goes as 1/(R_o² − R²): compaction
+              "phi_cell": 1.0 / (ro * ro - R * R)}
+    tols = {"S_w": tol["S_w"], "phi_cell": tol["phi_cell"]}
+    win = radial_profiles(ds)
+    allp = radial_profiles(allb)
+    r_all = allp["r"]
+    for lo, hi in CREEP_BANDS:
+        sel = win["creep_resolved"] & (win["I"] >= lo) & (win["I"] < hi)
+        rr = win["r"][sel]
+        m = np.isin(np.round(r_all, 9), np.round(rr, 9))
+        name = f"creep I {lo:.0e}-{hi:.0e}"
+        if m.sum() >= 3:
+            series[name] = np.nanmean(allp["v_theta_blocks"][:, m], axis=1)
+            tols[name] = tol["creep"]
+    return series, tols
+
+
+def _planar_series(allb, tol):
+    from ngf.measure.bulk import planar_bulk
+
+    fx, fy = allb["block_wall_shear_force"].values, allb["block_wall_normal_force"].values
+    blocks = planar_bulk(allb)["blocks"]
+    series = {"wall_mu": np.abs(fx) / fy, "wall_y": allb["block_wall_y"].values,
+              "gamma_dot": np.array([b["slope"] for b in blocks]),
+              "P": np.array([b["P"] for b in blocks])}
+    return series, {k: tol[k] for k in series}
