@@ -72,6 +72,7 @@ THRESHOLDS = {
     "boot_failed": 0.1,             # fraction of failed bootstrap replicates: the interval is doubtful
     "boot_failed_poor": 0.5,        # ... the interval is meaningless
     "width": 0.5,                   # relative half-width of the interval: A is poorly constrained
+    "width_poor": 1.0,              # ... A is not constrained at all
     "points": 10,                   # fewest points of one geometry
 }
 
@@ -506,7 +507,9 @@ def assess(result, steady=None, A_ref=None, thresholds=None):
             warn.append(f"{nf} of {nb} bootstrap replicates failed: the interval is doubtful")
     if np.isfinite(lo) and np.isfinite(hi) and A > 0:
         half = 0.5 * (hi - lo) / A
-        if half > th["width"]:
+        if half > th["width_poor"]:
+            bad.append(f"A is not constrained by the data: the interval spans ±{100 * half:.0f} %")
+        elif half > th["width"]:
             warn.append(f"A is poorly constrained: the interval spans ±{100 * half:.0f} %")
     elif nb:
         warn.append("no interval (no successful bootstrap replicate)")

@@ -4,7 +4,9 @@ For each material: the planar bulk points (μ, I) give the local law (Eq. 5)
 with parameter errors (and the linear law for comparison); each annular run
 gives smoothed radial profiles, S_w and a fit of Eq. 6, μ(r) = K/r²; the
 annular profiles together calibrate A (:func:`ngf.calibrate.fit_A`) with a
-bootstrap interval over the blocks.  Everything is computed from the cached
+bootstrap interval over the blocks (each replicate recomputes the profiles from the
+resampled blocks), and the fit's assessment (:meth:`ngf.calibrate.CalibrationResult.assess`,
+with the stationarity test of every annular run) gives the verdict on A in words.  Everything is computed from the cached
 run files, so ``ngf report`` can redo it without simulating.
 """
 from __future__ import annotations
@@ -33,12 +35,31 @@ def _clean(x):
 AVERAGES = {"area": ("area", "area"), "grains": ("grains", "grains"), "paper": ("grains", "area")}
 
 
+def run_stationarity(ds):
+    """The stationarity test of a run file (its own, or computed for files without one)."""
+    import json
+
+    if "stationarity" in ds.attrs:
+        return json.loads(ds.attrs["stationarity"])
+    from ngf.measure.stationarity import stationarity
+
+    return stationarity(ds)
+
+
+def _steady_summary(ds):
+    t = run_stationarity(ds)
+    return {"steady": bool(t["steady"]), "drifting": list(t["failed"]), "method": t["method"],
+            "window_start_travel": float(ds.attrs.get("window_start_travel", float("nan"))),
+            "transient_extensions": int(ds.attrs.get("transient_extensions", 0))}
+
+
 def planar_point(ds, stress="contact", average="area"):
     from ngf.measure import planar_bulk
 
     b = planar_bulk(ds, stress=stress, average=average)
-    keys = ("I", "I_err", "mu", "mu_err", "P", "phi", "gamma_dot")
-    return {"V": float(ds.attrs["cell_V"]), **{k: float(b[k]) for k in keys}, "n_grains": int(ds.attrs["n_grains"])}
+    keys = ("I", "I_err", "mu", "mu_err", "P", "phi", "gamma_dot", "I_floor")
+    return {"V": float(ds.attrs["cell_V"]), **{k: float(b[k]) for k in keys}, "n_grains": int(ds.attrs["n_grains"]),
+            **_steady_summary(ds)}
 
 
 def fit_local(points):
@@ -83,11 +104,18 @@ def fit_local(points):
     return loc, out
 
 
-def annular_profile(ds, stress="contact", average="area"):
-    """The calibration input of one annular run and its summary numbers."""
+def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0):
+    """The calibration input of one annular run (a profile for :func:`ngf.calibrate.fit_A`),
+    its summary numbers, and the full radial profiles.
+
+    The profile holds the points 2 d or more from either wall: ``r, mu, I, I_err,
+    I_floor`` (the noise floor: points at or below it are not fitted), the run's ``R``,
+    mean ``Ro`` and ``mu_wall = S_w/P_w``, its ``n_blocks``, and with ``n_boot > 0`` the
+    bootstrap replicates ``mu_boot, I_boot`` (blocks resampled with replacement, seeded).
+    """
     from ngf.measure import radial_profiles
 
-    pr = radial_profiles(ds, stress=stress, average=average)
+    pr = radial_profiles(ds, stress=stress, average=average, n_boot=n_boot, seed=seed)
     R = float(ds.attrs["cell_R"])
     r = pr["r"]
     inner = (r > r[0] + 2.0) & (r < r[-1] - 2.0) & np.isfinite(pr["mu"])
@@ -95,12 +123,26 @@ def annular_profile(ds, stress="contact", average="area"):
     x = 1.0 / r[inner] ** 2
     K = float(np.sum(x * pr["mu"][inner]) / np.sum(x * x)) if inner.any() else float("nan")
     prof = {"R": R, "Ro": pr["Ro_mean"], "mu_wall": pr["mu_wall"], "r": r[inner], "mu": pr["mu"][inner],
-            "I": pr["I"][inner], "I_err": pr["I_err"][inner],
-            "mu_blocks": pr["mu_blocks"][:, inner], "I_blocks": pr["I_blocks"][:, inner]}
+            "I": pr["I"][inner], "I_err": pr["I_err"][inner], "I_floor": pr["I_floor"][inner],
+            "n_blocks": pr["n_blocks"]}
+    if n_boot > 0:
+        prof.update(mu_boot=pr["mu_boot"][:, inner], I_boot=pr["I_boot"][:, inner])
     summary = {"R": R, "sector": float(ds.attrs["cell_sector"]), "V": float(ds.attrs["cell_V"]),
                "Ro": pr["Ro_mean"], "S_w": pr["S_w"], "S_w_err": pr["S_w_err"], "mu_wall": pr["mu_wall"],
-               "mu_wall_eq6_fit": K / R ** 2, "P_outer": pr["P_outer"], "n_grains": int(ds.attrs["n_grains"])}
+               "mu_wall_eq6_fit": K / R ** 2, "P_outer": pr["P_outer"], "P_outer_err": pr["P_outer_err"],
+               "n_grains": int(ds.attrs["n_grains"]), **_steady_summary(ds)}
     return prof, summary, pr
+
+
+def res_paper_A(mu_surf):
+    """The paper's A for this μ_surf (None for frictions outside Table 2)."""
+    from ngf.errors import ParameterError
+    from ngf.published import record
+
+    try:
+        return record(mu_surf)["A"]
+    except ParameterError:
+        return None
 
 
 def analyse(campaign, folder):
@@ -128,7 +170,8 @@ def analyse(campaign, folder):
             if s["kind"] == "planar":
                 planar.append((planar_point(ds, cal["stress"], avg_planar), ds))
             else:
-                prof, summ, pr = annular_profile(ds, cal["stress"], avg_annular)
+                prof, summ, pr = annular_profile(ds, cal["stress"], avg_annular, n_boot=cal["n_boot"],
+                                                 seed=campaign.campaign["seed"])
                 annular.append((summ, ds))
                 profiles.append(prof)
                 radial.append(pr)
@@ -150,10 +193,20 @@ def analyse(campaign, folder):
             except ParameterError as exc:
                 res["A"] = {"status": "failed", "message": str(exc)}
             else:
+                steady = [(f"the annulus R = {a['R']:g}", a["steady"]) for a in res["annular"]]
+                paper_A = res_paper_A(mat["mu_surf"])
+                verdict = A.assess(steady=steady, A_ref=paper_A)
                 res["A"] = {"A": A.A, "interval": list(A.interval), "objective": A.objective,
-                            "status": int(A.status), "message": A.message, "n_points": int(A.n_points)}
+                            "rms_log_I": A.rms_log_I, "status": int(A.status), "message": A.message,
+                            "n_points": int(A.n_points), "n_below_floor": list(A.n_below_floor),
+                            "n_boot": int(A.n_boot), "n_boot_failed": int(A.n_boot_failed),
+                            "per_geometry": [{k: p[k] for k in ("R", "n_points", "rms", "bias", "resolved")}
+                                             for p in A.per_profile],
+                            "verdict": verdict["verdict"], "reasons": verdict["reasons"],
+                            "summary": verdict["summary"]}
                 if not np.isfinite(A.A):
                     A = None
+        res["planar_steady"] = all(p["steady"] for p in res["planar"])
         try:
             res["paper"] = record(mat["mu_surf"])
         except ParameterError:

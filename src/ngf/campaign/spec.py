@@ -29,6 +29,8 @@ from pathlib import Path
 from ngf.errors import ParameterError
 
 PRESETS = ("quick", "paper")
+#: the shortest inner-wall arc of Table 1's sectors [d] (R = 25 and 50: 2π·25/4 = 39.3)
+MIN_TABLE1_ARC = 2 * math.pi * 25.0 / 4
 
 # key -> (type, default); type is float, int, str, bool or "floats" (list of floats)
 CAMPAIGN_KEYS = {"name": (str, "campaign"), "seed": (int, 0), "integrator": (str, "verlet"),
@@ -185,6 +187,27 @@ class Campaign:
         check_number("calibration.n_boot", self.calibration["n_boot"], 0, 100000, integer=True)
         if len(self.planar["V"]) < 4:
             raise ParameterError(f"planar.V = {self.planar['V']!r}: the local fit (Eq. 5, 4 parameters) needs at least 4 velocities")
+
+    def warnings(self):
+        """Lines to read before trusting the campaign's A (printed by ``ngf reproduce``, and
+        in the report): annular sectors narrower than Table 1's, which change the creeping
+        zone (SPEC §4: R = 100 in a 1/48 sector gives A = 5 where 1/12 gives 0.89)."""
+        from ngf.dem.cells.annular import TABLE1
+
+        out = []
+        for a in self.annular:
+            R, sector = a["R"], a.get("sector")
+            ref = TABLE1.get(R)
+            if sector is None:
+                continue
+            if ref is not None and sector < ref * (1 - 1e-9):
+                out.append(f"annular R = {R:g}: sector {sector:.4g} is narrower than Table 1's {ref:.4g}; "
+                           "a narrower sector changes the creeping zone and A (SPEC §4)")
+            elif ref is None and 2 * math.pi * R * sector < MIN_TABLE1_ARC * (1 - 1e-9):
+                out.append(f"annular R = {R:g}: sector {sector:.4g} has an inner arc of "
+                           f"{2 * math.pi * R * sector:.3g} d, narrower than Table 1's sectors "
+                           f"(at least {MIN_TABLE1_ARC:.3g} d); it may change the creeping zone and A")
+        return out
 
     def runs(self):
         """Every DEM run of the campaign as a plain, hashable specification."""

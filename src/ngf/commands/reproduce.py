@@ -57,6 +57,8 @@ def reproduce(args):
 
         parse_scheduler(args.scheduler)
     out = _out_folder(args.out or f"ngf-{camp.campaign['name']}")
+    for w in camp.warnings():
+        print(f"ngf: warning: {w}", file=sys.stderr)
     results, files = run(camp, out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet)
     print((out / "table2.md").read_text(), end="")
     print(f"report: {out / 'report.html'}")

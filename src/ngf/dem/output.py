@@ -262,7 +262,7 @@ class RunRecorder:
     def blocks_done(self):
         return len(self.sampler.blocks)
 
-    def dataset(self, wall_time=float("nan")):
+    def dataset(self, wall_time=float("nan"), summaries=True):
         import xarray as xr
 
         sim = self.sim
@@ -334,7 +334,7 @@ class RunRecorder:
 
         attrs["transient_tests"] = json.dumps(self.decisions)
         ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
-        if window and len(window) == cell.n_blocks:
+        if summaries and window and len(window) == cell.n_blocks:
             add_summaries(ds)
         return ds
 

@@ -308,7 +308,7 @@ def schedule(cell, dt):
     n_max = n_total
     if cell.steady == "test":
         n_cap = int(round(cell.travel_max / cell.V / dt))
-        n_max = max(n_total, sample_start + (n_cap - sample_start) // block_steps * block_steps)
+        n_max = max(n_total, sample_start + int(round((n_cap - sample_start) / block_steps)) * block_steps)
     grow_time = min(cell.grow_time, 0.25 * t_steady) if cell.grow_fraction < 1 else 0.0
     n_grow = int(round(grow_time / dt))
     return {"n_steady": n_steady, "interval": interval, "n_total": n_total, "n_grow": n_grow,
@@ -457,7 +457,7 @@ def _extend(rec, cell, sch, stop):
         return stop
     from ngf.measure.stationarity import stationarity
 
-    verdict = stationarity(rec.dataset())
+    verdict = stationarity(rec.dataset(summaries=False))
     if verdict["steady"]:
         return stop
     rec.decisions.append({"step": int(stop), "travel": stop * rec.sim.dt * cell.V,

@@ -13,17 +13,24 @@ half is compared with its second half instead.  For the two parts ``a`` (earlier
     Δ = (mean(q_b) − mean(q_a)) / |mean(q_window)|
     se(Δ) = sqrt(τ s_a²/n_a + τ s_b²/n_b) / |mean(q_window)|
 
-with ``s²`` the block variance of each part and ``τ`` the integrated autocorrelation time
-of the blocks (in blocks, ≥ 1), estimated from both parts together after each part's own
-mean is removed (so that a drift does not pass for slow noise): ``τ = 1 + 2 Σ ρ_k`` over
-the lags until the first ``ρ_k ≤ 0`` (the initial positive sequence), ``k ≤ n_total/3``.
-The creep far from the driving wall comes in bursts that last several blocks; without
-``τ`` the test would call every burst a drift.
+with ``s²`` the block variance of each part and ``τ`` the correlation time of the blocks
+(in blocks, ≥ 1; :func:`block_correlation_time`), estimated from both parts together after
+a straight line through them is removed (so that a steady drift does not pass for slow
+noise).  The creep
+far from the driving wall comes in bursts that last several blocks; without ``τ`` the test
+would call every burst a drift.
 
-A quantity *drifts* when ``|Δ| > z se(Δ)``, with ``z`` the two-sided normal quantile at
-level ``alpha / m`` for ``m`` monitored quantities (Bonferroni: the chance that a steady
-run fails the test is at most ``alpha``, default 0.05).  The run is *steady* when no
-quantity drifts.  The quantities:
+A quantity *drifts* when ``|Δ| > t se(Δ)`` and ``|Δ|`` exceeds the quantity's tolerance
+(``TOLERANCE``: the smallest change that matters), with ``t`` the two-sided Student
+quantile at level ``alpha / m`` for ``m`` monitored quantities (Bonferroni) and ``n/τ − 2``
+degrees of freedom.  The run is *steady* when no quantity drifts.  Measured on synthetic
+steady series of 8 + 8 blocks with AR(1) noise, four quantities, ``alpha`` = 0.05: the test
+calls 2 % of them drifting for uncorrelated blocks, 8 % at a lag-1 correlation of 0.3, 10 %
+at 0.5 and 14 % at 0.7 (``tests/test_stationarity.py`` checks the 0.3 case).  Sixteen blocks cannot tell a slow drift from slow
+noise much better than that: the test catches drifts that are large against the block
+scatter (the loose start's compaction and creep decay), and the study of A against the
+transient (``validation/steady_reference``) is the evidence that A has stopped moving.
+The quantities:
 
 * annulus: the inner-wall stress ``S_w``, the outer radius ``R_o``, and the creep flux —
   the mean of ``v_θ`` over the radii where the window's ``I`` lies in each decade of the
@@ -32,8 +39,8 @@ quantity drifts.  The quantities:
   pressure.
 
 The result is a dict (JSON-ready): ``steady`` (bool), ``failed`` (names of drifting
-quantities), ``method`` ("previous stretch" or "window halves"), ``z`` and, per quantity,
-``delta``, ``se``, ``tau``, ``n_before``, ``n_window``.
+quantities), ``method`` ("previous stretch" or "window halves"), ``alpha`` and, per quantity,
+``delta``, ``se``, ``tau``, ``t_crit``, ``tolerance``, ``drift``, ``n_before``, ``n_window``.
 """
 from __future__ import annotations
 
@@ -67,22 +74,42 @@ def integrated_autocorrelation(x, kmax=None):
     return max(1.0, tau)
 
 
+def block_correlation_time(series):
+    """τ of a short block series from the lag-1 autocorrelation of its residuals about a
+    straight line, as for AR(1) noise: ``τ = (1 + ρ)/(1 − ρ)`` with ρ the lag-1 estimate
+    corrected for its small-sample bias (``ρ + 2 (1 + 4ρ)/n``), clipped to [0, 0.9].  The
+    line is removed so that a steady drift does not pass for correlated noise."""
+    x = np.asarray(series, float)
+    n = x.size
+    if n >= 3:
+        t = np.arange(n) - (n - 1) / 2.0
+        x = x - x.mean() - t * (np.dot(t, x - x.mean()) / np.dot(t, t))
+    c0 = float(np.dot(x, x))
+    if n < 4 or c0 <= 0:
+        return 1.0
+    r1 = float(np.dot(x[:-1], x[1:])) / c0
+    rho = min(0.9, max(0.0, r1 + 2.0 * (1.0 + 4.0 * max(r1, 0.0)) / n))
+    return (1.0 + rho) / (1.0 - rho)
+
+
 def compare(before, window, scale=None):
     """The change of a block series between ``before`` and ``window`` (see the module notes).
 
-    Returns ``(delta, se, tau)``; ``scale`` (default the window's mean) sets the unit of Δ.
+    Returns ``(delta, se, tau, dof)``; ``scale`` (default the window's mean) sets the unit
+    of Δ; ``dof`` = n/τ − 2, the degrees of freedom of the t quantile the test uses.
     """
     a = np.asarray(before, float)
     b = np.asarray(window, float)
     a, b = a[np.isfinite(a)], b[np.isfinite(b)]
     if a.size < 2 or b.size < 2:
-        return math.nan, math.nan, math.nan
+        return math.nan, math.nan, math.nan, math.nan
     sc = abs(float(np.mean(b))) if scale is None else abs(float(scale))
     if not sc > 0:
-        return math.nan, math.nan, math.nan
-    tau = integrated_autocorrelation(np.concatenate([a - a.mean(), b - b.mean()]))
+        return math.nan, math.nan, math.nan, math.nan
+    tau = block_correlation_time(np.concatenate([a, b]))
     se = math.sqrt(tau * (a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)) / sc
-    return (float(b.mean() - a.mean()) / sc, se, tau)
+    dof = max(2.0, (a.size + b.size) / tau - 2.0)
+    return (float(b.mean() - a.mean()) / sc, se, tau, dof)
 
 
 def test_series(series, n_window, n_before, tolerance=None, alpha=ALPHA):
@@ -92,9 +119,9 @@ def test_series(series, n_window, n_before, tolerance=None, alpha=ALPHA):
     ``tolerance``: ``{name: smallest relative change that counts}`` (default 0).
     """
     tolerance = tolerance or {}
-    z = _z(alpha, len(series))
+    m = len(series)
     method = "previous stretch" if n_before > 0 else "window halves"
-    out = {"steady": True, "failed": [], "method": method, "z": z, "alpha": alpha, "quantities": {}}
+    out = {"steady": True, "failed": [], "method": method, "alpha": alpha, "quantities": {}}
     for name, q in series.items():
         q = np.asarray(q, float)
         win = q[-n_window:]
@@ -104,10 +131,11 @@ def test_series(series, n_window, n_before, tolerance=None, alpha=ALPHA):
         else:
             half = n_window // 2
             before, win, scale = win[:half], win[half:], np.mean(win)
-        d, se, tau = compare(before, win, scale)
+        d, se, tau, dof = compare(before, win, scale)
+        z = _t(alpha, m, dof)
         tol = float(tolerance.get(name, 0.0))
         drift = bool(np.isfinite(d) and np.isfinite(se) and abs(d) > z * se and abs(d) > tol)
-        out["quantities"][name] = {"delta": d, "se": se, "tau": tau, "tolerance": tol, "drift": drift,
+        out["quantities"][name] = {"delta": d, "se": se, "tau": tau, "t_crit": z, "tolerance": tol, "drift": drift,
                                    "n_before": int(len(before)), "n_window": int(len(win))}
         if drift:
             out["steady"] = False
@@ -115,10 +143,13 @@ def test_series(series, n_window, n_before, tolerance=None, alpha=ALPHA):
     return out
 
 
-def _z(alpha, m):
-    from scipy.stats import norm
+def _t(alpha, m, dof):
+    """Two-sided t quantile at level alpha/m (Bonferroni over m quantities)."""
+    from scipy.stats import t as student_t
 
-    return float(norm.ppf(1.0 - alpha / (2.0 * max(1, m))))
+    if not np.isfinite(dof):
+        return math.nan
+    return float(student_t.ppf(1.0 - alpha / (2.0 * max(1, m)), dof))
 
 
 #: the smallest relative change of each monitored quantity that counts as a drift: S_w by
@@ -181,7 +212,9 @@ def _planar_series(allb, tol):
 
     fx, fy = allb["block_wall_shear_force"].values, allb["block_wall_normal_force"].values
     blocks = planar_bulk(allb)["blocks"]
-    series = {"wall_mu": np.abs(fx) / fy, "wall_y": allb["block_wall_y"].values,
+    with np.errstate(invalid="ignore", divide="ignore"):
+        wall_mu = np.abs(fx) / fy
+    series = {"wall_mu": wall_mu, "wall_y": allb["block_wall_y"].values,
               "gamma_dot": np.array([b["slope"] for b in blocks]),
               "P": np.array([b["P"] for b in blocks])}
     return series, {k: tol[k] for k in series}

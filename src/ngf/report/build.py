@@ -24,7 +24,8 @@ def write_report(campaign, folder, results, extras):
     rows = table2_rows(results)
     out = {"table2.csv": write_text(folder / "table2.csv", to_csv(rows)),
            "table2.md": write_text(folder / "table2.md", to_markdown(rows).rstrip("\n") + "\n\n"
-                                   + stress_note(campaign.calibration) + "\n"),
+                                   + stress_note(campaign.calibration) + "\n\n"
+                                   + verdict_lines(campaign, results) + "\n"),
            "results.json": write_text(folder / "results.json", json.dumps(
                {"ngf_version": __version__, "campaign": campaign.to_dict(), "materials": results},
                indent=2, allow_nan=False) + "\n")}
@@ -57,6 +58,27 @@ def write_report(campaign, folder, results, extras):
     return out
 
 
+def verdict_lines(campaign, results):
+    """The verdict on each material's A in words, the runs that are not steady, and the
+    campaign's warnings (Markdown list)."""
+    lines = []
+    for res in results:
+        A = res.get("A", {})
+        head = f"- μ_surf = {res['mu_surf']:g}: "
+        lines.append(head + (A.get("summary") or f"A not computed ({A.get('message', '')})"))
+        for a in res.get("annular", []):
+            if not a.get("steady", True):
+                lines.append(f"  - annulus R = {a['R']:g} not steady after a wall travel of "
+                             f"{a['window_start_travel']:.0f}: drifting {', '.join(a['drifting'])}")
+        for p in res.get("planar", []):
+            if not p.get("steady", True):
+                lines.append(f"  - planar V = {p['V']:g} not steady after a wall travel of "
+                             f"{p['window_start_travel']:.0f}: drifting {', '.join(p['drifting'])}")
+    for w in campaign.warnings():
+        lines.append(f"- warning: {w}")
+    return "\n".join(lines)
+
+
 def stress_note(cal):
     """One sentence on the stress the fits used (it moves b, C and A: docs/dem.md)."""
     what = {"area": "per unit area of the cell (the continuum stress) in both cells",
@@ -67,6 +89,60 @@ def stress_note(cal):
             f"(calibration.stress = {cal.get('stress', 'contact')}, calibration.average = "
             f"{cal.get('average', 'area')}). The paper's Table 2 fit of the planar runs matches ngf's "
             "with average = grains or paper (validation/README.md).")
+
+
+def _num(v, nd=4):
+    """A number for a table: NaN/None as a dash, else ``nd`` significant digits."""
+    if v is None or (isinstance(v, float) and v != v):
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (int, float)):
+        return f"{v:.{nd}g}"
+    return str(v)
+
+
+def _table(head, rows):
+    esc = html.escape
+    out = ["<table><tr>" + "".join(f"<th>{esc(h)}</th>" for h in head) + "</tr>"]
+    for r in rows:
+        out.append("<tr>" + "".join(f"<td>{esc(_num(v))}</td>" for v in r) + "</tr>")
+    out.append("</table>")
+    return "".join(out)
+
+
+def _pm(v, e, nd=4):
+    return _num(v, nd) if e is None else f"{_num(v, nd)} ± {_num(e, 2)}"
+
+
+def _material_html(res):
+    """One material's section: verdict, local fit, annuli, A per geometry, planar points."""
+    esc = html.escape
+    A = res.get("A", {})
+    loc = res.get("local", {})
+    se = loc.get("stderr") or {}
+    out = [f"<h3>μ_surf = {res['mu_surf']:g}</h3>",
+           f"<p><b>A:</b> {esc(A.get('summary') or A.get('message', 'not computed'))}</p>"]
+    out.append("<p>Local fit (Eq. 5), status " + esc(str(loc.get("status"))) + ":</p>")
+    out.append(_table(["μ_s", "μ_0", "b", "C"], [[_pm(loc.get(k), se.get(k)) for k in ("mu_s", "mu0", "b", "C")]]))
+    out.append("<p>Annular runs (steady: the stationarity test of the window, ngf.measure.stationarity):</p>")
+    out.append(_table(["R", "sector", "S_w", "μ_wall (Eq. 6 fit)", "R_o", "window from travel", "steady", "drifting"],
+                      [[a["R"], a["sector"], _pm(a["S_w"], a.get("S_w_err")), a["mu_wall_eq6_fit"], a["Ro"],
+                        a.get("window_start_travel"), a.get("steady"), ", ".join(a.get("drifting", [])) or "–"]
+                       for a in res.get("annular", [])]))
+    if A.get("per_geometry"):
+        out.append("<p>Fit of A per geometry (residual = ln I_DEM − ln I_NGF):</p>")
+        out.append(_table(["R", "points", "rms residual", "mean residual", "above the noise floor"],
+                          [[g["R"], g["n_points"], g["rms"], g["bias"],
+                            None if g["resolved"] is None else f"{100 * g['resolved']:.0f} %"]
+                           for g in A["per_geometry"]]))
+        out.append(f"<p>Bootstrap: {A.get('n_boot_failed', 0)} of {A.get('n_boot', 0)} replicates failed.</p>")
+    out.append("<p>Planar runs:</p>")
+    out.append(_table(["V", "I", "μ", "P", "φ", "window from travel", "steady", "drifting"],
+                      [[p["V"], _pm(p["I"], p["I_err"]), _pm(p["mu"], p["mu_err"]), p["P"], p["phi"],
+                        p.get("window_start_travel"), p.get("steady"), ", ".join(p.get("drifting", [])) or "–"]
+                       for p in res.get("planar", [])]))
+    return out
 
 
 def _html(campaign, results, rows, figs):
@@ -81,21 +157,16 @@ def _html(campaign, results, rows, figs):
              f"<p>ngf {esc(__version__)} · units d = m = P_w = 1 · {len(campaign.runs())} DEM runs.</p>",
              f"<p>{esc(stress_note(campaign.calibration))}</p>",
              "<h2>Table 2: ours beside the paper's</h2><table><tr>"]
-    cols = ["mu_surf", "A", "A_low", "A_high", "paper_A", "mu_s", "mu_s_err", "paper_mu_s", "mu0", "paper_mu0",
-            "b", "paper_b", "C", "paper_C"]
+    cols = ["mu_surf", "A", "A_low", "A_high", "paper_A", "A_rms_log_I", "A_verdict", "mu_s", "mu_s_err",
+            "paper_mu_s", "mu0", "paper_mu0", "b", "paper_b", "C", "paper_C"]
     parts.append("".join(f"<th>{esc(c)}</th>" for c in cols) + "</tr>")
     for r in rows:
         parts.append("<tr>" + "".join(f"<td>{'–' if r[c] is None else (f'{r[c]:.4g}' if isinstance(r[c], float) else esc(str(r[c])))}</td>" for c in cols) + "</tr>")
     parts.append("</table>")
+    for w in campaign.warnings():
+        parts.append(f"<p><b>Warning:</b> {esc(w)}</p>")
     for res in results:
-        parts.append(f"<h3>μ_surf = {res['mu_surf']:g}</h3><ul>")
-        loc = res["local"]
-        parts.append(f"<li>local fit (Eq. 5): {esc(json.dumps({k: loc.get(k) for k in ('mu_s', 'mu0', 'b', 'C')}))}; "
-                     f"errors {esc(json.dumps(loc.get('stderr')))}; status {esc(str(loc.get('status')))}</li>")
-        for a in res["annular"]:
-            parts.append(f"<li>annulus R = {a['R']:g}: S_w = {a['S_w']:.4f} ± {a['S_w_err'] or 0:.4f}, "
-                         f"Eq. 6 fit μ_wall = {a['mu_wall_eq6_fit']:.4f}, R_o = {a['Ro']:.2f}</li>")
-        parts.append(f"<li>A: {esc(json.dumps(res['A']))}</li></ul>")
+        parts.extend(_material_html(res))
     parts.append("<h2>Figures</h2>")
     for title, p in figs:
         b64 = base64.b64encode(Path(p).read_bytes()).decode()

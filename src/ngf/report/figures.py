@@ -71,10 +71,15 @@ def planar_mu_I(results, extras, path):
     _save(fig, path)
 
 
-def ngf_vs_dem(res, ex, path):
-    """Fig. 5: NGF μ–I curves of the annuli with the calibrated A against the DEM points."""
+def ngf_vs_dem(res, ex, path, I_range=(5e-4, 5e-2)):
+    """Fig. 5: NGF μ–I curves of the annuli with the calibrated A against the DEM points,
+    and below it the residuals ln I_DEM − ln I_NGF of the fitted points against μ.
+
+    DEM points the fit used are filled; points below their noise floor (not fitted: the
+    creep there is not resolved) are open; the calibration window of I is shaded.
+    """
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4.3))
+    fig, (ax, axr) = plt.subplots(2, 1, figsize=(6.4, 7.0), gridspec_kw={"height_ratios": [3, 1.4]})
     Ig = np.logspace(-6, 0, 300)
     loc = ex["local"]
     pts = res["planar"]
@@ -82,26 +87,45 @@ def ngf_vs_dem(res, ex, path):
     if loc is not None:
         ax.plot(Ig, loc.mu(Ig), "k-", lw=1, label="local fit (Eq. 5)")
     A = res["A"].get("A")
+    cal = ex.get("A")
+    per = {p["R"]: p for p in getattr(cal, "per_profile", [])} if cal is not None else {}
     for k, (prof, summ) in enumerate(zip(ex["profiles"], res["annular"])):
         c = f"C{k + 1}"
-        ax.plot(prof["I"], prof["mu"], ".", ms=3, color=c, label=f"annulus R = {summ['R']:g}")
+        floor = prof.get("I_floor")
+        ok = np.ones(prof["I"].shape, bool) if floor is None else ~(prof["I"] <= floor)
+        ax.plot(prof["I"][ok], prof["mu"][ok], ".", ms=3, color=c, label=f"annulus R = {summ['R']:g}")
+        ax.plot(prof["I"][~ok], prof["mu"][~ok], "o", ms=2.5, mfc="none", mew=0.5, color=c)
         sol = _ngf(prof, loc, A)
         if sol is not None:
-            ok = sol.I > 1e-7
-            ax.plot(sol.I[ok], sol.mu[ok], "-", color=c, lw=1.2)
-    lo, hi = 5e-4, 5e-2
+            good = sol.I > 1e-7
+            ax.plot(sol.I[good], sol.mu[good], "-", color=c, lw=1.2)
+        pp = per.get(summ["R"])
+        if pp is not None and len(pp["residual"]):
+            axr.plot(pp["mu"], pp["residual"], ".", ms=3, color=c,
+                     label=f"R = {summ['R']:g}: rms {pp['rms']:.2f}, mean {pp['bias']:+.2f}")
+    lo, hi = I_range
     ax.axvspan(lo, hi, color="0.93", zorder=-5)
+    ax.plot([], [], "o", ms=2.5, mfc="none", mew=0.5, color="0.4", label="below the noise floor (not fitted)")
     ax.set_xscale("log")
     ax.set_xlim(1e-5, 1)
     ax.set_ylim(0.0, 0.7)
-    ax.set_xlabel("I")
-    ax.set_ylabel("μ")
-    title = f"μ_surf = {res['mu_surf']:g}"
+    ax.set_xlabel("$I$")
+    ax.set_ylabel(r"$\mu$")
+    title = f"$\\mu_{{surf}}$ = {res['mu_surf']:g}"
     if A:
         lo_, hi_ = res["A"]["interval"]
         title += f": A = {A:.2f}" + (f" [{lo_:.2f}, {hi_:.2f}]" if lo_ is not None else "")
+        if res["A"].get("verdict"):
+            title += f", {res['A']['verdict']}"
     ax.set_title(title)
     ax.legend(fontsize=7, loc="upper left")
+    axr.axhline(0.0, color="k", lw=0.8)
+    for y in (np.log(2), -np.log(2)):
+        axr.axhline(y, color="0.6", lw=0.6, ls=":")
+    axr.set_xlabel(r"$\mu$ (fitted points, $I$ in the calibration window)")
+    axr.set_ylabel(r"$\ln I_{DEM} - \ln I_{NGF}$")
+    if per:
+        axr.legend(fontsize=7, loc="best")
     fig.tight_layout()
     _save(fig, path)
 

@@ -16,7 +16,9 @@ def table2_rows(results):
         se = loc.get("stderr", {}) or {}
         interval = A.get("interval") or [None, None]
         row = {"mu_surf": res["mu_surf"], "A": A.get("A"), "A_low": interval[0], "A_high": interval[1],
-               "A_status": A.get("status")}
+               "A_status": A.get("status"), "A_rms_log_I": A.get("rms_log_I"), "A_verdict": A.get("verdict"),
+               "annuli_steady": all(a.get("steady", False) for a in res.get("annular", [])),
+               "planar_steady": res.get("planar_steady")}
         for k in PARAMS[1:]:
             row[k] = loc.get(k)
             row[k + "_err"] = se.get(k)
@@ -43,7 +45,7 @@ def _f(x, nd=3):
 
 
 def to_markdown(rows):
-    head = ("| μ_surf | A (ours) | A interval | A (paper) | ΔA | μ_s (ours) | μ_s (paper) | Δμ_s | "
+    head = ("| μ_surf | A (ours) | A interval | A (paper) | ΔA | rms ln I | verdict on A | μ_s (ours) | μ_s (paper) | Δμ_s | "
             "μ_0 (ours) | μ_0 (paper) | b (ours) | b (paper) | C (ours) | C (paper) |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
@@ -52,6 +54,7 @@ def to_markdown(rows):
             v, e = r[k], r.get(k + "_err")
             return _f(v, nd) if e is None else f"{_f(v, nd)} ± {_f(e, nd)}"
         lines.append(f"| {r['mu_surf']:g} | {_f(r['A'], 2)} | {iv} | {_f(r['paper_A'], 2)} | {_f(r['diff_A'], 2)} | "
+                     f"{_f(r.get('A_rms_log_I'), 2)} | {r.get('A_verdict') or '–'} | "
                      f"{pm('mu_s')} | {_f(r['paper_mu_s'])} | {_f(r['diff_mu_s'])} | {pm('mu0')} | {_f(r['paper_mu0'])} | "
                      f"{pm('b', 2)} | {_f(r['paper_b'], 2)} | {pm('C')} | {_f(r['paper_C'])} |")
     return "\n".join(lines) + "\n"
