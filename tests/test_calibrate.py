@@ -148,3 +148,89 @@ def test_bad_profiles():
         fit_A(LOC, [dict(good, I=good["I"][:-1])])
     with pytest.raises(ParameterError, match="profiles"):
         fit_A(LOC, [])
+
+
+# --- a calibration that says when it cannot be trusted --------------------------------------
+
+def test_a_good_fit_is_called_reliable():
+    res = fit_A(LOC, synth(0.8, seed=11), n_boot=40, seed=3)
+    v = res.assess(steady=[("R = 25", True), ("R = 50", True), ("R = 100", True)], A_ref=0.8)
+    assert v["verdict"] == "reliable", v["reasons"]
+    assert "steady" in v["summary"] and "inside" in v["summary"]
+    assert [p["R"] for p in res.per_profile] == [25.0, 50.0, 100.0]
+    assert all(p["rms"] < 0.1 and abs(p["bias"]) < 0.05 for p in res.per_profile)
+
+
+def test_geometries_that_one_A_cannot_fit_are_named():
+    """R = 25 made with A = 0.4, the others with A = 2: the per-geometry residuals say so."""
+    lo = synth(0.4, sig_I=0.0, sig_mu=0.0)
+    hi = synth(2.0, sig_I=0.0, sig_mu=0.0)
+    res = fit_A(LOC, [lo[0], hi[1], hi[2]], n_boot=0)
+    v = res.assess()
+    assert v["verdict"] in ("caution", "unreliable")
+    assert any("R = 25" in r and "one A does not fit" in r for r in v["reasons"]), v["reasons"]
+    bias = {p["R"]: p["bias"] for p in res.per_profile}
+    assert bias[25.0] < -math.log(2) < 0 < bias[50.0]
+
+
+def test_a_large_misfit_says_do_not_use():
+    prof = synth(0.8, seed=1, sig_I=0.0, sig_mu=0.0)
+    rng = np.random.default_rng(0)
+    for p in prof:            # a factor e² scatter in I, as from a far too short window
+        p["I"] = p["I"] * np.exp(2.0 * rng.standard_normal(p["I"].size))
+    v = fit_A(LOC, prof, n_boot=0).assess()
+    assert v["verdict"] == "unreliable"
+    assert any("misfit is large" in r for r in v["reasons"])
+    assert v["summary"].startswith("A = ") and "do not use" in v["summary"]
+
+
+def test_points_below_the_noise_floor_are_left_out_and_counted():
+    prof = synth(0.8, seed=6)
+    for p in prof:            # a floor that swallows the slowest third of each profile
+        p["I_floor"] = np.full(p["I"].shape, np.quantile(p["I"][(p["I"] > 5e-4) & (p["I"] < 5e-2)], 0.33))
+    res = fit_A(LOC, prof, n_boot=0)
+    kept = []
+    for p in prof:
+        q = dict(p)
+        ok = p["I"] > p["I_floor"]
+        q.update(r=p["r"][ok], mu=p["mu"][ok], I=p["I"][ok], I_err=p["I_err"][ok],
+                 mu_blocks=p["mu_blocks"][:, ok], I_blocks=p["I_blocks"][:, ok])
+        q.pop("I_floor")
+        kept.append(q)
+    ref = fit_A(LOC, kept, n_boot=0)
+    assert res.A == pytest.approx(ref.A, rel=1e-9) and res.n_points == ref.n_points
+    assert all(n > 5 for n in res.n_below_floor)
+    assert all(0.5 < p["resolved"] < 0.8 for p in res.per_profile)
+    # a floor above most points is reported in words
+    for p in prof:
+        p["I_floor"] = np.full(p["I"].shape, np.quantile(p["I"][(p["I"] > 5e-4) & (p["I"] < 5e-2)], 0.7))
+    v = fit_A(LOC, prof, n_boot=0).assess()
+    assert any("below the noise floor" in r for r in v["reasons"])
+
+
+def test_an_unsteady_run_and_an_edge_minimum_are_reported():
+    res = fit_A(LOC, synth(0.8, seed=11), n_boot=20, seed=3)
+    v = res.assess(steady=[("the annulus R = 50", False)])
+    assert v["verdict"] == "caution"
+    assert any("R = 50 did not pass its stationarity test" in r for r in v["reasons"])
+    edge = fit_A(LOC, synth(0.8, sig_I=0.0, sig_mu=0.0), A_bounds=(1.5, 4.0), n_boot=0)
+    assert edge.assess()["verdict"] == "unreliable"
+
+
+def test_supplied_bootstrap_replicates_are_used():
+    """Replicate profiles (as the measurement gives them, from resampled blocks) drive the
+    interval: their spread sets its width, and their count is n_boot."""
+    prof = synth(0.8, seed=11)
+    rng = np.random.default_rng(5)
+    for p in prof:
+        k = rng.integers(0, 8, (30, 8))
+        p["mu_boot"] = p["mu_blocks"][k].mean(axis=1)
+        p["I_boot"] = p["I_blocks"][k].mean(axis=1)
+        p["n_blocks"] = 8
+    res = fit_A(LOC, prof, n_boot=500)
+    assert res.n_boot == 30 and res.bootstrap.size + res.n_boot_failed == 30
+    lo, hi = res.interval
+    assert lo < res.A < hi
+    own = fit_A(LOC, [{k: v for k, v in p.items() if k not in ("mu_boot", "I_boot")} for p in prof],
+                n_boot=30, seed=5)
+    assert 0.5 < (hi - lo) / (own.interval[1] - own.interval[0]) < 2.0

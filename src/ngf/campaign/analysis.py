@@ -36,11 +36,9 @@ AVERAGES = {"area": ("area", "area"), "grains": ("grains", "grains"), "paper": (
 
 
 def run_stationarity(ds):
-    """The stationarity test of a run file (its own, or computed for files without one)."""
-    import json
-
-    if "stationarity" in ds.attrs:
-        return json.loads(ds.attrs["stationarity"])
+    """The stationarity test of a run file's window, computed from its blocks (so every run
+    is judged by the same, current test; the copy in the file's attributes is the one its
+    run made)."""
     from ngf.measure.stationarity import stationarity
 
     return stationarity(ds)

@@ -5,9 +5,9 @@ A campaign is a TOML file and the same thing as a :class:`Campaign` object::
     [campaign]            name, seed, integrator, dt_fraction, skin
     [[material]]          one table per material: mu_surf and any Material field
     [planar]              V = [...], gap, width, travel_steady, travel_average,
-                          n_snapshots, n_blocks, exclude, t_min, steady, travel_max
+                          n_snapshots, n_blocks, exclude, t_min, steady, travel_max, start
     [[annular]]           one table per cell: R, sector, V, Ro_factor, travel_steady,
-                          travel_average, n_snapshots, n_blocks, steady, travel_max
+                          travel_average, n_snapshots, n_blocks, steady, travel_max, start
     [calibration]         I_range, bc, n_boot, A_bounds, stress ("contact": the paper's
                           contact stress; "total": contact + kinetic), average ("area":
                           the continuum stress in both cells; "grains": per unit grain
@@ -40,11 +40,12 @@ MATERIAL_KEYS = {"mu_surf": (float, None), "e": (float, 0.1), "kt_kn": (float, 0
 PLANAR_KEYS = {"V": ("floats", None), "gap": (float, 50.0), "width": (float, 50.0),
                "travel_steady": (float, 100.0), "travel_average": (float, 200.0),
                "n_snapshots": (int, 400), "n_blocks": (int, 8), "exclude": (float, 5.0),
-               "t_min": (float, 0.0), "steady": (str, "fixed"), "travel_max": (float, 3000.0)}
+               "t_min": (float, 0.0), "steady": (str, "fixed"), "travel_max": (float, 3000.0),
+               "start": (str, "loose")}
 ANNULAR_KEYS = {"R": (float, None), "sector": (float, None), "V": (float, 2.5), "Ro_factor": (float, 3.0),
                 "travel_steady": (float, 100.0), "travel_average": (float, 200.0),
                 "n_snapshots": (int, 400), "n_blocks": (int, 8), "steady": (str, "fixed"),
-                "travel_max": (float, 3000.0)}
+                "travel_max": (float, 3000.0), "start": (str, "loose")}
 CALIBRATION_KEYS = {"I_range": ("floats", [5e-4, 5e-2]), "bc": (str, "dirichlet"), "n_boot": (int, 200),
                     "A_bounds": ("floats", [0.05, 5.0]), "stress": (str, "contact"),
                     "average": (str, "area")}
@@ -220,14 +221,27 @@ class Campaign:
                 cell = {"V": V, "gap": pl["gap"], "width": pl["width"], "travel_steady": ts,
                         "travel_average": pl["travel_average"], "n_snapshots": pl["n_snapshots"],
                         "n_blocks": pl["n_blocks"], "exclude": pl["exclude"], "steady": pl["steady"],
-                        "travel_max": max(pl["travel_max"], ts + pl["travel_average"])}
-                out.append({"kind": "planar", "material": dict(m), "cell": cell, **common})
+                        "travel_max": max(pl["travel_max"], ts + pl["travel_average"]), "start": pl["start"]}
+                out.append(_with_start({"kind": "planar", "material": dict(m), "cell": cell, **common}))
             for a in self.annular:
                 cell = dict(a)
                 if cell.get("sector") is None:
                     cell.pop("sector")
-                out.append({"kind": "annular", "material": dict(m), "cell": cell, **common})
+                out.append(_with_start({"kind": "annular", "material": dict(m), "cell": cell, **common}))
         return out
+
+
+def _with_start(spec):
+    """A run specification with the SHA-256 of its start file (so that the cache reruns a warm
+    start whose file changed)."""
+    start = spec["cell"].get("start", "loose")
+    if start != "loose":
+        import hashlib
+
+        from ngf.dem.cells.protocol import start_path
+
+        spec["start_sha256"] = hashlib.sha256(start_path(start).read_bytes()).hexdigest()
+    return spec
 
 
 def _toml_value(v):

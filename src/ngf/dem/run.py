@@ -309,7 +309,8 @@ def schedule(cell, dt):
     if cell.steady == "test":
         n_cap = int(round(cell.travel_max / cell.V / dt))
         n_max = max(n_total, sample_start + int(round((n_cap - sample_start) / block_steps)) * block_steps)
-    grow_time = min(cell.grow_time, 0.25 * t_steady) if cell.grow_fraction < 1 else 0.0
+    grow = cell.grow_fraction < 1 and getattr(cell, "start", "loose") == "loose"
+    grow_time = min(cell.grow_time, 0.25 * t_steady) if grow else 0.0
     n_grow = int(round(grow_time / dt))
     return {"n_steady": n_steady, "interval": interval, "n_total": n_total, "n_grow": n_grow,
             "per_block": per_block, "block_steps": block_steps, "sample_start": sample_start,

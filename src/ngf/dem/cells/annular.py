@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 import numba as nb
 import numpy as np
 
-from ngf.dem.cells.protocol import check_protocol
+from ngf.dem.cells.protocol import check_protocol, load_start, warm_state
 from ngf.dem.contact import GEOM_ANNULAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
 from ngf.dem.walls import N_W, N_WP, W_P2, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_R, WP_VW
@@ -47,7 +47,7 @@ class AnnularCell:
         Radial grid spacing of the profiles [d].
     smooth : float
         Width of the central moving average of the profiles [d] (default d).
-    steady, travel_max : as for :class:`ngf.dem.PlanarCell` (the travel of the inner wall)
+    steady, travel_max, start : as for :class:`ngf.dem.PlanarCell` (the travel of the inner wall)
     """
 
     R: float = 25.0
@@ -67,6 +67,7 @@ class AnnularCell:
     smooth: float = 1.0
     steady: str = "fixed"
     travel_max: float = 3000.0
+    start: str = "loose"
 
     kind = "annular"
     geom = GEOM_ANNULAR
@@ -132,7 +133,34 @@ class AnnularCell:
         n = max(2, int(round(radius * self.theta / (2 * WALL_RADIUS))))
         return (np.arange(n) + 0.5) * (self.theta / n)
 
+    def _wall_params(self, material):
+        wp = np.zeros(N_WP)
+        wp[WP_VW] = self.V
+        wp[WP_GP] = self.gp * math.sqrt(material.kn)
+        wp[WP_PW] = self.P_w
+        wp[WP_L] = self.theta
+        wp[WP_D] = 1.0
+        wp[WP_R] = self.R
+        return wp
+
+    def warm_start(self, material):
+        """The state of a warm start (``start`` a file): its grains, the inner wall at its turn
+        angle, the outer wall at its radius."""
+        st = warm_state(load_start(self))
+        a, b, c = (int(v) for v in st.ranges)
+        n_in, n_out = self.wall_angles(self.R).size, self.wall_angles(self.Ro).size
+        if (b - a, c - b) != (n_in, n_out):
+            raise ParameterError(f"start = {self.start!r}: its walls hold {b - a} and {c - b} grains, this "
+                                 f"cell's {n_in} and {n_out}")
+        W = np.zeros(N_W)
+        W[W_X] = (math.atan2(st.y[a], st.x[a]) - self.wall_angles(self.R)[0]) % self.theta
+        W[W_Y] = float(np.mean(np.hypot(st.x[b:c], st.y[b:c])))
+        self.wrap(st, W)
+        return st, W, self._wall_params(material)
+
     def initial_state(self, material, rng, p):
+        if self.start != "loose":
+            return self.warm_start(material)
         R, Ro, th = self.R, self.Ro, self.theta
         a_in = self.wall_angles(R)
         a_out = self.wall_angles(Ro)
@@ -164,14 +192,7 @@ class AnnularCell:
                    ranges=np.array([n, n + nw1, n + nw1 + nw2], np.int64))
         W = np.zeros(N_W)
         W[W_Y] = Ro
-        wp = np.zeros(N_WP)
-        wp[WP_VW] = self.V
-        wp[WP_GP] = self.gp * math.sqrt(material.kn)
-        wp[WP_PW] = self.P_w
-        wp[WP_L] = th
-        wp[WP_D] = 1.0
-        wp[WP_R] = R
-        return st, W, wp
+        return st, W, self._wall_params(material)
 
     def wrap(self, st, W):
         """Bring flowing grains back into [0, Θ) (rotating their vectors); re-place wall grains."""

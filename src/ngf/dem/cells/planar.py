@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ngf.dem.cells.protocol import check_protocol
+from ngf.dem.cells.protocol import check_protocol, load_start, warm_state
 from ngf.dem.contact import GEOM_PLANAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
 from ngf.dem.walls import N_W, N_WP, W_F2Y, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_VW
@@ -59,6 +59,11 @@ class PlanarCell:
         window fails the stationarity test (:func:`ngf.measure.stationarity`).
     travel_max : float
         With ``steady = "test"``: the most wall travel [d] of the whole run (the cap).
+    start : str
+        ``"loose"`` (the paper's random start, grown while sheared) or the path of a run or
+        state file of the same cell to start from its final configuration (a warm start:
+        no growth; ``ngf:NAME`` for a state shipped with ngf; see
+        :mod:`ngf.dem.cells.protocol`).
     """
 
     V: float = 0.5
@@ -77,6 +82,7 @@ class PlanarCell:
     dy: float = 0.1
     steady: str = "fixed"
     travel_max: float = 3000.0
+    start: str = "loose"
 
     kind = "planar"
     geom = GEOM_PLANAR
@@ -122,8 +128,33 @@ class PlanarCell:
     def period(self):
         return self.width, 0.0
 
+    def _wall_params(self, material):
+        wp = np.zeros(N_WP)
+        wp[WP_VW] = self.V               # V_w = V d sqrt(P_w/m), d = m = P_w = 1
+        wp[WP_GP] = self.gp * math.sqrt(material.kn)
+        wp[WP_PW] = self.P_w
+        wp[WP_L] = self.width
+        wp[WP_D] = 1.0
+        return wp
+
+    def warm_start(self, material):
+        """The state of a warm start (``start`` a file): its grains and walls as they were."""
+        st = warm_state(load_start(self))
+        a, b, c = (int(v) for v in st.ranges)
+        if (b - a, c - b) != (self.n_wall, self.n_wall):
+            raise ParameterError(f"start = {self.start!r}: its walls hold {b - a} and {c - b} grains, this "
+                                 f"cell's {self.n_wall}")
+        W = np.zeros(N_W)
+        W[W_Y] = float(np.mean(st.y[b:c]))
+        W[W_X] = (st.x[b] - 0.5 * self.width / self.n_wall) % self.width
+        self.wrap(st, W)
+        return st, W, self._wall_params(material)
+
     def initial_state(self, material, rng, p):
-        """Walls, and flowing grains at random without overlap (radii × grow_fraction)."""
+        """Walls, and flowing grains at random without overlap (radii × grow_fraction); or,
+        with a ``start`` file, its configuration."""
+        if self.start != "loose":
+            return self.warm_start(material)
         L = self.width
         nw = self.n_wall
         xs = (np.arange(nw) + 0.5) * (L / nw)
@@ -160,13 +191,7 @@ class PlanarCell:
         st.vx[:n] = self.V * np.clip((fy - WALL_RADIUS) / self.gap, 0, 1)
         W = np.zeros(N_W)
         W[W_Y] = y_top
-        wp = np.zeros(N_WP)
-        wp[WP_VW] = self.V               # V_w = V d sqrt(P_w/m), d = m = P_w = 1
-        wp[WP_GP] = self.gp * math.sqrt(material.kn)
-        wp[WP_PW] = self.P_w
-        wp[WP_L] = L
-        wp[WP_D] = 1.0
-        return st, W, wp
+        return st, W, self._wall_params(material)
 
     def wrap(self, st, W):
         """Map positions into [0, L); re-place top-wall grains from the wall's travel."""

@@ -1,5 +1,9 @@
 """The checks of the run protocol that both shear cells share (SPEC §5).
 
+``start``: ``"loose"`` (the paper's: grains at random, grown to full size while sheared) or
+a warm start from the final configuration of a run or state file of the same cell
+(``ngf:NAME`` for the steady states shipped with ngf); the tangential springs start at zero.
+
 ``steady``: ``"fixed"`` (the paper's protocol: the window starts after the wall has
 travelled ``travel_steady``) or ``"test"`` (the same, then the transient is extended by half
 a window at a time while the window fails the stationarity test of
@@ -36,6 +40,77 @@ def check_protocol(cell, period):
         lo = int(2 * cell.travel_average / period) + 1
         raise ParameterError(f"n_snapshots = {cell.n_snapshots}: the wall travels {step:.3g} d between snapshots, "
                              f"at least half the period ({period:.3g} d); allowed: n_snapshots ≥ {lo}")
+    if not isinstance(cell.start, str):
+        raise ParameterError(f"start = {cell.start!r}: expected 'loose' or the path of a state file")
+    if cell.start != "loose":
+        load_start(cell)
     if cell.steady == "test" and cell.travel_max < cell.travel_steady + cell.travel_average:
         raise ParameterError(f"travel_max = {cell.travel_max!r}: with steady = 'test' it must be at least "
                              f"travel_steady + travel_average = {cell.travel_steady + cell.travel_average:g}")
+
+
+#: a ``start`` of this form names a state file shipped with ngf (``ngf/data/states/NAME``)
+PACKAGED = "ngf:"
+
+
+def start_path(start):
+    """The file a ``start`` other than ``"loose"`` names (``ngf:NAME`` for a shipped state)."""
+    from pathlib import Path
+
+    if start.startswith(PACKAGED):
+        from importlib import resources
+
+        return Path(str(resources.files("ngf").joinpath("data", "states", start[len(PACKAGED):])))
+    return Path(start)
+
+
+def load_start(cell):
+    """The configuration a warm start begins from: the final configuration (``final_*``) of
+    an ngf run file or state file (:func:`ngf.dem.state_file`) of the same cell kind and
+    geometry; a dict of arrays (``x, y, vx, vy, omega, radius, body``) and its ``attrs``.
+    Raises ParameterError naming ``start`` when the file is missing, unreadable or of
+    another cell."""
+    import numpy as np
+
+    path = start_path(cell.start)
+    if not path.is_file():
+        raise ParameterError(f"start = {cell.start!r}: no such file (expected 'loose' or an ngf run "
+                             "or state file)")
+    try:
+        import xarray as xr
+
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            out = {k: np.asarray(ds[f"final_{k}"].values) for k in ("x", "y", "vx", "vy", "omega", "radius", "body")}
+            attrs = dict(ds.attrs)
+    except Exception as exc:        # noqa: BLE001 - any unreadable file is bad input
+        raise ParameterError(f"start = {cell.start!r}: not an ngf run or state file ({type(exc).__name__})") from None
+    if attrs.get("cell_kind") != cell.kind:
+        raise ParameterError(f"start = {cell.start!r}: a {attrs.get('cell_kind')} state, not {cell.kind}")
+    keys = ("R", "sector", "Ro_factor") if cell.kind == "annular" else ("width", "gap")
+    for k in keys:
+        if not np.isclose(float(attrs.get(f"cell_{k}", np.nan)), float(getattr(cell, k)), rtol=1e-9):
+            raise ParameterError(f"start = {cell.start!r}: made with {k} = {attrs.get(f'cell_{k}')!r}, "
+                                 f"this cell has {k} = {getattr(cell, k)!r}")
+    out["attrs"] = attrs
+    return out
+
+
+def warm_state(src):
+    """A :class:`~ngf.dem.state.State` of the flowing and wall grains of a loaded start
+    (masses m_i = d_i², as :func:`ngf.dem.state.grain_diameters` gives them; full radii)."""
+    import numpy as np
+
+    from ngf.dem.state import State
+
+    body = src["body"].astype(np.int64)
+    order = np.argsort(body, kind="stable")          # flowing, wall 1, wall 2
+    b = body[order]
+    rad = src["radius"][order].astype(float)
+    flow = b == 0
+    mass = np.where(flow, (2 * rad) ** 2, np.inf)
+    n0, n1 = int(flow.sum()), int(np.sum(b <= 1))
+    st = State(x=src["x"][order].astype(float), y=src["y"][order].astype(float),
+               vx=np.where(flow, src["vx"][order], 0.0), vy=np.where(flow, src["vy"][order], 0.0),
+               w=np.where(flow, src["omega"][order], 0.0), rad=rad.copy(), rad_final=rad.copy(),
+               mass=mass, body=b, ranges=np.array([n0, n1, b.size], np.int64))
+    return st
