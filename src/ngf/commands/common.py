@@ -21,6 +21,14 @@ def add_run_args(p):
     g.add_argument("--travel-average", type=float, default=200.0, help="wall travel of the averaging window [d] (default 200)")
     g.add_argument("--n-snapshots", type=int, default=400, help="snapshots in the window (default 400)")
     g.add_argument("--n-blocks", type=int, default=8, help="blocks for error bars (default 8)")
+    g.add_argument("--steady", default="fixed",
+                   help="fixed (default: the window starts after --travel-steady) | test (then go on by half "
+                        "a window while the window fails its stationarity test, up to --travel-max)")
+    g.add_argument("--travel-max", type=float, default=3000.0,
+                   help="with --steady test: the most wall travel of the run [d] (default 3000)")
+    g.add_argument("--start", default="loose",
+                   help="loose (default: the paper's random start) | a run or state file of the same cell "
+                        "to start from its final configuration")
     g.add_argument("--seed", type=int, default=0, help="random seed of the start (default 0)")
     g.add_argument("--integrator", default="verlet", help="verlet | gear3 (default verlet)")
     g.add_argument("--dt-fraction", type=float, default=0.01, help="Δt/τ_c (default 0.01)")
@@ -48,6 +56,13 @@ def threads_from(value):
     if t < 1:
         raise ParameterError(f"threads = {value!r}: expected a positive integer or 'auto'")
     return t
+
+
+def protocol_from(args):
+    """The protocol keywords of a cell from the run-control arguments."""
+    return {"travel_steady": args.travel_steady, "travel_average": args.travel_average,
+            "n_snapshots": args.n_snapshots, "n_blocks": args.n_blocks, "steady": args.steady,
+            "travel_max": args.travel_max, "start": args.start}
 
 
 def material_from(args):

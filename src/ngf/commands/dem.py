@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from ngf.commands.common import (add_material_args, add_run_args, check_out, emit, material_from,
-                                 threads_from)
+                                 protocol_from, threads_from)
 
 
 def register(sub):
@@ -55,9 +55,7 @@ def run_annular(args):
     from ngf.measure import radial_profiles
 
     mat = material_from(args)
-    cell = AnnularCell(R=args.R, sector=args.sector, V=args.V, Ro_factor=args.Ro_factor,
-                       travel_steady=args.travel_steady, travel_average=args.travel_average,
-                       n_snapshots=args.n_snapshots, n_blocks=args.n_blocks)
+    cell = AnnularCell(R=args.R, sector=args.sector, V=args.V, Ro_factor=args.Ro_factor, **protocol_from(args))
     out = check_out(args.out)
     ds = run_with_checkpoints(cell, mat, args, out)
     write_dataset(ds, out)
@@ -66,13 +64,32 @@ def run_annular(args):
            "R": cell.R, "sector": cell.sector, "Ro": pr["Ro_mean"], "P_outer": pr["P_outer"],
            "n_grains": ds.attrs["n_grains"], "steps": ds.attrs["steps"],
            "grain_steps_per_s": ds.attrs["grain_steps_per_s"], "wall_time_s": ds.attrs["wall_time_s"],
-           "out": str(out)}
+           "out": str(out), **_steady(ds)}
     for k in ("r", "v_theta", "mu", "I", "P", "phi"):
         rec[k] = _list(pr[k])
     line = (f"S_w = {rec['S_w']:.4f} ± {pr['S_w_err']:.4f} (mu_wall = {rec['mu_wall']:.4f}), R = {cell.R:g}, "
             f"R_o = {rec['Ro']:.2f}, P(R_o) = {rec['P_outer']:.3f}; {rec['n_grains']} grains, {rec['steps']} steps, "
-            f"{rec['grain_steps_per_s']:.3g} grain-steps/s -> {out}")
+            f"{rec['grain_steps_per_s']:.3g} grain-steps/s -> {out}\n{_steady_line(rec)}")
     emit(args, line, rec)
+
+
+def _steady(ds):
+    import json
+
+    t = json.loads(ds.attrs["stationarity"])
+    return {"steady": bool(t["steady"]), "drifting": t["failed"],
+            "window_start_travel": float(ds.attrs["window_start_travel"]),
+            "transient_extensions": int(ds.attrs["transient_extensions"])}
+
+
+def _steady_line(rec):
+    where = f"window from a wall travel of {rec['window_start_travel']:.0f}"
+    if rec["transient_extensions"]:
+        where += f" (the transient extended {rec['transient_extensions']} times)"
+    if rec["steady"]:
+        return f"steady: no monitored quantity drifts ({where})"
+    return (f"warning: not shown steady, drifting {', '.join(rec['drifting'])} ({where}); a longer "
+            "--travel-steady or --steady test")
 
 
 def run_planar(args):
@@ -80,9 +97,7 @@ def run_planar(args):
     from ngf.io import write_dataset
 
     mat = material_from(args)
-    cell = PlanarCell(V=args.V, gap=args.gap, width=args.width, travel_steady=args.travel_steady,
-                      travel_average=args.travel_average, n_snapshots=args.n_snapshots,
-                      n_blocks=args.n_blocks, exclude=args.exclude)
+    cell = PlanarCell(V=args.V, gap=args.gap, width=args.width, exclude=args.exclude, **protocol_from(args))
     out = check_out(args.out)
     ds = run_with_checkpoints(cell, mat, args, out)
     write_dataset(ds, out)
@@ -95,8 +110,8 @@ def run_planar(args):
            "I_grains": v("bulk_I_grains"), "P_grains": v("bulk_P_grains"),
            "n_grains": ds.attrs["n_grains"], "steps": ds.attrs["steps"],
            "grain_steps_per_s": ds.attrs["grain_steps_per_s"], "wall_time_s": ds.attrs["wall_time_s"],
-           "out": str(out)}
+           "out": str(out), **_steady(ds)}
     line = (f"mu = {rec['mu']:.4f} ± {rec['mu_err']:.4f} at I = {rec['I']:.4g} ± {rec['I_err']:.2g} "
             f"(P = {rec['P']:.3f}, phi = {rec['phi']:.3f}); {rec['n_grains']} grains, {rec['steps']} steps, "
-            f"{rec['grain_steps_per_s']:.3g} grain-steps/s -> {out}")
+            f"{rec['grain_steps_per_s']:.3g} grain-steps/s -> {out}\n{_steady_line(rec)}")
     emit(args, line, rec)

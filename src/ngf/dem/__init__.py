@@ -9,3 +9,4 @@ with kernel_cache():        # every kernel module of the engine is imported here
     from ngf.dem.cells.annular import TABLE1, AnnularCell  # noqa: F401
     from ngf.dem.cells.planar import PlanarCell  # noqa: F401
     from ngf.dem.run import Simulation, run, schedule  # noqa: F401
+    from ngf.dem.output import state_file  # noqa: F401

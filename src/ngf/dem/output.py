@@ -388,3 +388,22 @@ def run_attrs(sim):
     a.update(sim.material.as_attrs())
     a.update(sim.cell.as_attrs())
     return a
+
+
+def state_file(ds):
+    """The final configuration of a run as a small Dataset (a *state file*): the ``final_*``
+    variables and every attribute of the run, plus the source run's hash and end.  A cell with
+    ``start`` = its path begins from it (a warm start, :mod:`ngf.dem.cells.protocol`).
+    Velocities and spins are kept in single precision, positions and radii in double."""
+    import xarray as xr
+
+    keep = {}
+    for k in ("final_x", "final_y", "final_radius", "final_body"):
+        keep[k] = ds[k]
+    for k in ("final_vx", "final_vy", "final_omega"):
+        keep[k] = ds[k].astype(np.float32)
+    out = xr.Dataset(keep)
+    out.attrs = {k: v for k, v in ds.attrs.items() if k not in ("stationarity", "transient_tests", "data_sha256")}
+    out.attrs["state_of_run"] = str(ds.attrs.get("run_hash", ""))
+    out.attrs["state_travel"] = float(ds.attrs.get("steps", 0)) * float(ds.attrs.get("dt", 0.0)) * float(ds.attrs.get("cell_V", 0.0))
+    return out
