@@ -137,6 +137,18 @@ class CalibrationResult:
                 f"objective={self.objective:.4g}, n_points={self.n_points}, status={self.status})")
 
 
+def _pair(p, idx, what, n_r):
+    """The arrays ``mu_<what>``, ``I_<what>`` of a profile (equal shapes (≥ 2, n_r)), or None."""
+    if p.get(f"mu_{what}") is None and p.get(f"I_{what}") is None:
+        return None
+    mb = np.asarray(p.get(f"mu_{what}"), dtype=float)
+    ib = np.asarray(p.get(f"I_{what}"), dtype=float)
+    if not (mb.ndim == 2 and mb.shape == ib.shape and mb.shape[1] == n_r and mb.shape[0] >= 2):
+        raise ParameterError(f"profiles[{idx}]: mu_{what}, I_{what} shapes {mb.shape}, {ib.shape}; "
+                             f"expected equal (n >= 2, {n_r})")
+    return mb, ib
+
+
 class _Profile:
     """One annulus: geometry, its NGF curve cache, and its DEM data."""
 
@@ -162,23 +174,9 @@ class _Profile:
         self.floor = None
         if p.get("I_floor") is not None:
             self.floor = np.broadcast_to(np.asarray(p["I_floor"], dtype=float), I.shape)
-        self.boot = None
-        if p.get("mu_boot") is not None or p.get("I_boot") is not None:
-            mb = np.asarray(p.get("mu_boot"), dtype=float)
-            ib = np.asarray(p.get("I_boot"), dtype=float)
-            if not (mb.ndim == 2 and mb.shape == ib.shape and mb.shape[1] == r.size and mb.shape[0] >= 2):
-                raise ParameterError(f"profiles[{idx}]: mu_boot, I_boot shapes {mb.shape}, {ib.shape}; "
-                                     f"expected equal (n_boot >= 2, {r.size})")
-            self.boot = (mb, ib)
+        self.boot = _pair(p, idx, "boot", r.size)
         self.n_units = p.get("n_blocks")
-        self.blocks = None
-        if p.get("mu_blocks") is not None or p.get("I_blocks") is not None:
-            mb = np.asarray(p.get("mu_blocks"), dtype=float)
-            ib = np.asarray(p.get("I_blocks"), dtype=float)
-            if not (mb.ndim == 2 and mb.shape == ib.shape and mb.shape[1] == r.size and mb.shape[0] >= 2):
-                raise ParameterError(f"profiles[{idx}]: mu_blocks, I_blocks shapes {mb.shape}, {ib.shape}; "
-                                     f"expected equal (n_blocks >= 2, {r.size})")
-            self.blocks = (mb, ib)
+        self.blocks = _pair(p, idx, "blocks", r.size)
         self.idx = idx
         self.args = (rheology, bc, d, P, m)
         self.n_fixed = n

@@ -103,12 +103,7 @@ def strip_profiles(yg, nf, y, rad, vx, vy, w, sig, mass, length, rigid):
     for i in range(nf):
         r = rad[i]
         rho = mass[i] / (math.pi * r * r * length)
-        lo = int(math.ceil((y[i] - r - yg[0]) / h))
-        hi = int(math.floor((y[i] + r - yg[0]) / h))
-        if lo < 0:
-            lo = 0
-        if hi > m - 1:
-            hi = m - 1
+        lo, hi = grid_range(y[i], r, yg[0], h, m)
         sxy = 0.5 * (sig[i, 1] + sig[i, 2])
         for k in range(lo, hi + 1):
             dy = yg[k] - y[i]
@@ -160,6 +155,28 @@ def moving_average(f, h, width=1.0, axis=-1):
     return np.moveaxis(out, -1, axis)
 
 
+@nb.njit(cache=True, inline="always")
+def grid_range(centre, half, g0, h, m):
+    """Indices [lo, hi] of the grid points g0 + k h (0 ≤ k < m) within ``half`` of ``centre``."""
+    lo = int(math.ceil((centre - half - g0) / h))
+    hi = int(math.floor((centre + half - g0) / h))
+    return max(lo, 0), min(hi, m - 1)
+
+
+@nb.njit(cache=True, inline="always")
+def intercept_angle(r, ri, Ri):
+    """ψ: the angle the circle of radius r subtends inside a disk of radius Ri whose centre is
+    at distance ri from the axis (Appendix, Fig. 7); 0 where the circle misses the disk."""
+    if r <= 0.0:
+        return 0.0
+    cs = (r * r + ri * ri - Ri * Ri) / (2.0 * ri * r)
+    if cs >= 1.0:
+        return 0.0
+    if cs <= -1.0:
+        return 2.0 * math.pi
+    return 2.0 * math.acos(cs)
+
+
 @nb.njit(cache=True)
 def radial_sums(rg, nf, x, y, rad, vx, vy, w, sig, mass, theta, rigid):
     """ψ-weighted sums on the radial grid ``rg`` (uniform) over grains 0..nf-1.
@@ -188,23 +205,12 @@ def radial_sums(rg, nf, x, y, rad, vx, vy, w, sig, mass, theta, rigid):
         syy = sig[i, 3]
         c2t = math.cos(2 * th)
         s2t = math.sin(2 * th)
-        lo = int(math.ceil((ri - Ri - rg[0]) / h))
-        hi = int(math.floor((ri + Ri - rg[0]) / h))
-        if lo < 0:
-            lo = 0
-        if hi > m - 1:
-            hi = m - 1
+        lo, hi = grid_range(ri, Ri, rg[0], h, m)
         for k in range(lo, hi + 1):
             r = rg[k]
-            if r <= 0.0:
+            psi = intercept_angle(r, ri, Ri)
+            if psi == 0.0:
                 continue
-            cs = (r * r + ri * ri - Ri * Ri) / (2.0 * ri * r)
-            if cs >= 1.0:
-                continue
-            if cs <= -1.0:
-                psi = 2.0 * math.pi
-            else:
-                psi = 2.0 * math.acos(cs)
             sh = math.sin(0.5 * psi)
             sp = math.sin(psi)
             # ∫ v_i·e_θ dφ = 2 sin(ψ/2) v_θ,i ;  spin part ∫ ω (r − r_i cos(φ−θ_i)) dφ
@@ -258,20 +264,11 @@ def radial_displacement_sums(rg, nf, x, y, gid, px, py, rad, theta, out):
         px[g] = xb
         py[g] = yb
         Ri = rad[i]
-        lo = int(math.ceil((ri - Ri - rg[0]) / h))
-        hi = int(math.floor((ri + Ri - rg[0]) / h))
-        if lo < 0:
-            lo = 0
-        if hi > m - 1:
-            hi = m - 1
+        lo, hi = grid_range(ri, Ri, rg[0], h, m)
         for k in range(lo, hi + 1):
-            r = rg[k]
-            if r <= 0.0:
+            psi = intercept_angle(rg[k], ri, Ri)
+            if psi == 0.0:
                 continue
-            cs = (r * r + ri * ri - Ri * Ri) / (2.0 * ri * r)
-            if cs >= 1.0:
-                continue
-            psi = 2.0 * math.pi if cs <= -1.0 else 2.0 * math.acos(cs)
             out[0, k] += psi
             out[1, k] += 2.0 * math.sin(0.5 * psi) * ri * dth
 
@@ -300,12 +297,7 @@ def strip_displacement_sums(yg, nf, x, y, gid, px, py, rad, length, out):
         px[g] = x[i]
         py[g] = y[i]
         r = rad[i]
-        lo = int(math.ceil((yi - r - yg[0]) / h))
-        hi = int(math.floor((yi + r - yg[0]) / h))
-        if lo < 0:
-            lo = 0
-        if hi > m - 1:
-            hi = m - 1
+        lo, hi = grid_range(yi, r, yg[0], h, m)
         for k in range(lo, hi + 1):
             dy = yg[k] - yi
             c2 = r * r - dy * dy
