@@ -192,6 +192,7 @@ def analyse(campaign, folder):
                 res["A"] = {"status": "failed", "message": str(exc)}
             else:
                 steady = [(f"the annulus R = {a['R']:g}", a["steady"]) for a in res["annular"]]
+                steady += [(f"the planar run V = {p['V']:g}", p["steady"]) for p in res["planar"]]
                 paper_A = res_paper_A(mat["mu_surf"])
                 verdict = A.assess(steady=steady, A_ref=paper_A)
                 res["A"] = {"A": A.A, "interval": list(A.interval), "objective": A.objective,

@@ -221,12 +221,16 @@ class Campaign:
                 cell = {"V": V, "gap": pl["gap"], "width": pl["width"], "travel_steady": ts,
                         "travel_average": pl["travel_average"], "n_snapshots": pl["n_snapshots"],
                         "n_blocks": pl["n_blocks"], "exclude": pl["exclude"], "steady": pl["steady"],
-                        "travel_max": max(pl["travel_max"], ts + pl["travel_average"]), "start": pl["start"]}
+                        "travel_max": max(pl["travel_max"], ts + pl["travel_average"])}
+                if pl["start"] != "loose":       # (the default stays out of the hash of earlier runs)
+                    cell["start"] = pl["start"]
                 out.append(_with_start({"kind": "planar", "material": dict(m), "cell": cell, **common}))
             for a in self.annular:
                 cell = dict(a)
                 if cell.get("sector") is None:
                     cell.pop("sector")
+                if cell.get("start") == "loose":
+                    cell.pop("start")
                 out.append(_with_start({"kind": "annular", "material": dict(m), "cell": cell, **common}))
         return out
 

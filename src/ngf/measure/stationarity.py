@@ -5,9 +5,9 @@ zone that is not so (docs/calibration.md).  This module decides it from the data
 
 Each monitored quantity ``q`` has one value per block of snapshots.  The window's ``n``
 blocks are compared with the ``n`` blocks before it — the *previous stretch*, the record
-of the transient that every run keeps (``transient_*`` variables).  Where fewer than
-``n // 2`` blocks of it are recorded after the grains reached full size, the window's first
-half is compared with its second half instead.  For the two parts ``a`` (earlier) and
+of the transient that every run keeps (``transient_*`` variables), as many of them as were
+recorded after the grains reached full size, up to ``n``.  Where fewer than ``max(2, n/4)``
+are, the window's first half is compared with its second half instead.  For the two parts ``a`` (earlier) and
 ``b`` (later)::
 
     Δ = (mean(q_b) − mean(q_a)) / |mean(q_window)|
@@ -172,7 +172,7 @@ def stationarity(ds, alpha=ALPHA, tolerance=None):
     t_start = allb["block_time_end"].values - allb["block_duration"].values
     full = t_start >= growth_end_time(ds) - 1e-9
     before = int(min(n, np.sum(full[:nb - n]))) if nb > n else 0
-    if before < n // 2:
+    if before < max(2, n // 4):
         before = 0
     if ds.attrs["cell_kind"] == "annular":
         series, tols = _annular_series(ds, allb, tol)
