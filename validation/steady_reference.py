@@ -7,6 +7,7 @@ window [T, T + 200] are exactly what a run with a transient T would have average
 
     python validation/steady_reference.py run --out DIR        # the DEM runs (ngf reproduce), ~1 h on 2 cores
     python validation/steady_reference.py analyse --runs DIR   # A(T), the reference A, figure, summary
+    python validation/steady_reference.py plot                 # redraw from summary.json
     python validation/steady_reference.py states --runs DIR    # the final states shipped with ngf
 
 ``analyse`` writes ``summary.json``, ``summary.md`` and ``A_vs_transient.png`` into
@@ -177,7 +178,8 @@ def _plot(out, path):
         A = np.array([r["A"] for r in rows])
         lo = np.array([r["low"] for r in rows])
         hi = np.array([r["high"] for r in rows])
-        ax.errorbar(T, A, yerr=[A - lo, hi - A], fmt="o", color="C3", capsize=3, label="all three annuli, window 200")
+        ax.errorbar(T, A, yerr=[np.clip(A - lo, 0, None), np.clip(hi - A, 0, None)], fmt="o", color="C3",
+                    capsize=3, label="all three annuli, window 200")
         for k, (R, c) in enumerate((("25", "C0"), ("50", "C1"), ("100", "C2"))):
             ax.plot(T * (1 + 0.02 * (k - 1)), [r["per_annulus"][R]["A"] for r in rows], ".", color=c, ms=5,
                     label=f"R = {R} alone")
@@ -188,7 +190,8 @@ def _plot(out, path):
         ax.axvline(100, color="0.6", ls=":", lw=1)
         ax.set_xscale("log")
         ax.set_xlabel("transient: wall travel before the window [d]")
-        ax.set_title({"ours": "local law: our planar fit", "paper": "local law: the paper's Table 2 fit"})
+        ax.set_title({"ours": "local law: our planar fit", "paper": "local law: the paper's Table 2 fit"}[law])
+        ax.set_ylim(0.3, 2.0)
     axs[0].set_ylabel("A")
     axs[0].legend(fontsize=7)
     fig.tight_layout()
@@ -215,6 +218,12 @@ def _markdown(out):
         lines.append(f"| {a['T']:.0f} | {a['A']:.3f} | [{a['low']:.3f}, {a['high']:.3f}] | {a['rms_log_I']:.2f} | "
                      f"{b['A']:.3f} | [{b['low']:.3f}, {b['high']:.3f}] | {b['rms_log_I']:.2f} | {st} |")
     return "\n".join(lines) + "\n"
+
+
+def cmd_plot(args):
+    out = json.loads((HERE / "summary.json").read_text())
+    _plot(out, HERE / "A_vs_transient.png")
+    (HERE / "summary.md").write_text(_markdown(out))
 
 
 def cmd_states(args):
@@ -244,6 +253,8 @@ def main():
     a = sub.add_parser("analyse")
     a.add_argument("--runs", required=True)
     a.set_defaults(func=cmd_analyse)
+    p = sub.add_parser("plot", help="redraw the figure and summary.md from summary.json")
+    p.set_defaults(func=cmd_plot)
     s = sub.add_parser("states")
     s.add_argument("--runs", required=True)
     s.set_defaults(func=cmd_states)
