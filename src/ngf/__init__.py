@@ -7,7 +7,7 @@ granular fluidity (NGF) model and the calibration of its nonlocal amplitude A.
 Units are non-dimensional: mean grain diameter d = 1, mean grain mass m = 1,
 wall pressure P_w = 1 (time unit sqrt(m/P_w)).
 """
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 from ngf.errors import ParameterError  # noqa: E402
 from ngf.material import Material  # noqa: E402
