@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ngf.measure import stationarity as stmod
-from ngf.measure.stationarity import integrated_autocorrelation, test_series as steadiness
+from ngf.measure.stationarity import block_correlation_time, steadiness
 
 
 def ar1(rng, n, rho, size=1):
@@ -18,11 +18,13 @@ def ar1(rng, n, rho, size=1):
     return x
 
 
-def test_integrated_autocorrelation_of_an_ar1_series():
+def test_block_correlation_time_of_ar1_noise():
+    """τ of short AR(1) series, on average over many: near (1 + ρ)/(1 − ρ), erring high."""
     rng = np.random.default_rng(0)
     for rho in (0.0, 0.5):
-        x = ar1(rng, 40000, rho)[0]
-        assert integrated_autocorrelation(x, kmax=50) == pytest.approx((1 + rho) / (1 - rho), rel=0.1)
+        taus = [block_correlation_time(x) for x in ar1(rng, 16, rho, 2000)]
+        exact = (1 + rho) / (1 - rho)
+        assert exact <= np.mean(taus) < 1.6 * exact
 
 
 def test_steady_noise_seldom_fails_even_when_correlated():
@@ -129,8 +131,9 @@ def test_the_extension_stops_at_the_cap(monkeypatch):
     monkeypatch.setattr(stmod, "stationarity",
                         lambda ds, **kw: dict(real(ds, **kw), steady=False, failed=["forced"]))
     ds = run(small_planar(steady="test", travel_max=12.0), Material(mu_surf=0.4), seed=1)
-    assert ds.attrs["transient_extensions"] == 2           # 8 → 10 → 12 by half windows, then capped
-    assert ds["block_travel_end"].values[-1] == pytest.approx(12.0, abs=0.01)
+    assert ds.attrs["transient_extensions"] == 2           # 8 → 10 → the last whole block before 12
+    end = ds["block_travel_end"].values[-1]
+    assert 12.0 - 1.0 - 0.01 <= end <= 12.0                # never past the cap, less than a block short
     assert int(ds["steady"]) == 0
 
 

@@ -60,6 +60,8 @@ def test_a_start_of_another_cell_is_refused_in_one_line(sources, tmp_path):
         AnnularCell(**dict(ANN, R=12.0, start=str(ann)))
     with pytest.raises(ParameterError, match="no such file"):
         PlanarCell(**dict(PLA, start=str(tmp_path / "none.nc")))
+    with pytest.raises(ParameterError, match="material_mu_surf"):
+        Simulation(AnnularCell(**dict(ANN, start=str(ann))), Material(mu_surf=0.1))
     (tmp_path / "junk.nc").write_bytes(b"not a netcdf file")
     with pytest.raises(ParameterError, match="not an ngf run or state file"):
         PlanarCell(**dict(PLA, start=str(tmp_path / "junk.nc")))

@@ -1,9 +1,10 @@
 """The steady reference at μ_surf = 0.4: A after a transient long enough, and A against the transient.
 
-The three annuli of Table 1 (full sectors) are sheared for a wall travel of 3000 with every
+The three annuli of Table 1 (in Table 1's sectors) are sheared for a wall travel of 3000 with every
 block of 25 recorded (``steady_reference/campaign.toml``), so that one run per annulus gives
 A for a window starting at any transient: the runs are deterministic, so the blocks of the
-window [T, T + 200] are exactly what a run with a transient T would have averaged.
+window [T, T + 200] are what a run with a transient T would have averaged (to the single
+precision in which a run file keeps its transient's blocks).
 
     python validation/steady_reference.py run --out DIR        # the DEM runs (ngf reproduce), ~1 h on 2 cores
     python validation/steady_reference.py analyse --runs DIR   # A(T), the reference A, figure, summary
@@ -84,7 +85,8 @@ def _fit(loc, wins, seed=0):
     from ngf.calibrate import fit_A
     from ngf.campaign.analysis import annular_profile
 
-    profs = [annular_profile(w, n_boot=N_BOOT, seed=seed)[0] for w in wins]
+    seeds = np.random.SeedSequence(seed).spawn(len(wins))       # one bootstrap stream per annulus
+    profs = [annular_profile(w, n_boot=N_BOOT, seed=sd)[0] for w, sd in zip(wins, seeds)]
     res = fit_A(loc, profs, n_boot=N_BOOT, seed=seed)
     return res
 
@@ -134,13 +136,12 @@ def cmd_analyse(args):
                   ", ".join(f"{k}: {v['A']:.2f}" for k, v in row["per_annulus"].items()), flush=True)
         out["A_vs_transient"][law] = rows
         # the steady window: from STEADY_FROM to the end, in batches long enough to be independent
-        wins, steady = [], []
+        wins = []
         for ds in annular:
             k, t0 = _first_block(ds, STEADY_FROM)
             nb = int(ds.sizes["block"] + ds.sizes.get("transient_block", 0))
             w, _ = _window(ds, STEADY_FROM, nb - k, BATCHES)
             wins.append(w)
-            steady.append((f"R = {ds.attrs['cell_R']:g}", True))
         res = _fit(loc, wins)
         st = {"from": STEADY_FROM, "to": float(wins[0]["block_travel_end"].values[-1]), **_row(res, None)}
         st["per_annulus"] = {f"{R:g}": dict(zip(("A", "low", "high"), (o.A, *o.interval)))

@@ -392,8 +392,10 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
     boots = []
     n_fail = 0
     given = all(pr.boot is not None for pr in profs)
+    if not given and any(pr.boot is not None for pr in profs):
+        raise ParameterError("profiles: mu_boot/I_boot given for some profiles only; give them for all or none")
     if given:
-        n_boot = min(pr.boot[0].shape[0] for pr in profs)
+        n_boot = min(n_boot, min(pr.boot[0].shape[0] for pr in profs))
     if n_boot > 0 and status in (0, 2):
         rng = np.random.default_rng(seed)
         for b in range(n_boot):

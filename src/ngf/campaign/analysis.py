@@ -132,13 +132,13 @@ def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0):
     return prof, summary, pr
 
 
-def res_paper_A(mu_surf):
-    """The paper's A for this μ_surf (None for frictions outside Table 2)."""
+def _paper(mu_surf):
+    """The paper's Table 2 row for this μ_surf (None for frictions outside Table 2)."""
     from ngf.errors import ParameterError
     from ngf.published import record
 
     try:
-        return record(mu_surf)["A"]
+        return record(mu_surf)
     except ParameterError:
         return None
 
@@ -160,6 +160,8 @@ def analyse(campaign, folder):
     for mat in campaign.materials:
         mine = [s for s in specs if s["material"] == mat]
         planar, annular, profiles, radial = [], [], [], []
+        # each annulus its own bootstrap stream (the same indices for all would correlate them)
+        seeds = iter(np.random.SeedSequence(campaign.campaign["seed"]).spawn(len(mine)))
         for s in mine:
             ds = load_verified(run_path(folder, s), s)
             if ds is None:
@@ -169,7 +171,7 @@ def analyse(campaign, folder):
                 planar.append((planar_point(ds, cal["stress"], avg_planar), ds))
             else:
                 prof, summ, pr = annular_profile(ds, cal["stress"], avg_annular, n_boot=cal["n_boot"],
-                                                 seed=campaign.campaign["seed"])
+                                                 seed=next(seeds))
                 annular.append((summ, ds))
                 profiles.append(prof)
                 radial.append(pr)
@@ -193,8 +195,8 @@ def analyse(campaign, folder):
             else:
                 steady = [(f"the annulus R = {a['R']:g}", a["steady"]) for a in res["annular"]]
                 steady += [(f"the planar run V = {p['V']:g}", p["steady"]) for p in res["planar"]]
-                paper_A = res_paper_A(mat["mu_surf"])
-                verdict = A.assess(steady=steady, A_ref=paper_A)
+                paper = _paper(mat["mu_surf"])
+                verdict = A.assess(steady=steady, A_ref=paper["A"] if paper else None)
                 res["A"] = {"A": A.A, "interval": list(A.interval), "objective": A.objective,
                             "rms_log_I": A.rms_log_I, "status": int(A.status), "message": A.message,
                             "n_points": int(A.n_points), "n_below_floor": list(A.n_below_floor),
@@ -206,10 +208,7 @@ def analyse(campaign, folder):
                 if not np.isfinite(A.A):
                     A = None
         res["planar_steady"] = all(p["steady"] for p in res["planar"])
-        try:
-            res["paper"] = record(mat["mu_surf"])
-        except ParameterError:
-            res["paper"] = None
+        res["paper"] = _paper(mat["mu_surf"])
         results.append(_clean(res))
         extras.append({"local": loc, "A": A, "planar": planar, "annular": annular, "profiles": profiles,
                        "radial": radial})

@@ -170,11 +170,11 @@ class Campaign:
         check_number("campaign.seed", self.campaign["seed"], 0, 2**63 - 1, integer=True)
         for m in self.materials:
             Material(**m)
+        from ngf.dem.cells.protocol import check_start_material
+
         for run in self.runs():
-            if run["kind"] == "planar":
-                PlanarCell(**run["cell"])
-            else:
-                AnnularCell(**run["cell"])
+            cell = PlanarCell(**run["cell"]) if run["kind"] == "planar" else AnnularCell(**run["cell"])
+            check_start_material(cell, Material(**run["material"]))
         check_number("planar.t_min", self.planar["t_min"], 0.0, 1e7)
         lo, hi = (self.calibration["I_range"] + [None, None])[:2]
         if len(self.calibration["I_range"]) != 2 or not (0 < lo < hi):

@@ -11,7 +11,7 @@ whole block inside the transient to the end of the run, one snapshot per record 
 The last ``n_blocks`` blocks are the averaging window (dimension ``block``, the
 variables every analysis uses); the blocks before it are kept as the record of the
 transient (dimension ``transient_block``, the same variables with the prefix
-``transient_``, in single precision), from which the stationarity of the window is
+``transient_``, the profiles and loads in single precision), from which the stationarity of the window is
 judged and any later window can be analysed.
 
 Mean flow.  Beside the snapshot means of the velocity (Eq. 7 at each snapshot,
@@ -257,10 +257,6 @@ class RunRecorder:
 
     def snapshot(self):
         self.sampler.snapshot()
-
-    @property
-    def blocks_done(self):
-        return len(self.sampler.blocks)
 
     def dataset(self, wall_time=float("nan"), summaries=True):
         import xarray as xr

@@ -14,13 +14,16 @@ for as many steps as fit before the next event, and handles the events:
   stage lasts at least two contact times; if the transient ends first, growth
   goes on regardless of the pressure (``growth_end_step`` in the output says
   when it ended: after ``n_steady`` only in runs far too short to be physical);
-* record: every ``record_interval`` steps the wall state and the wall loads
-  averaged since the last record go into the time series;
-* snapshot: ``n_snapshots`` evenly over the averaging window; each one is
-  coarse-grained at once by the cell's sampler into per-block sums.
+* record: every ``interval`` steps (on the lattice of the snapshots) the wall state and
+  the wall loads averaged since the last record go into the time series;
+* snapshot: at every record after ``sample_start`` (the first whole block inside the
+  transient); each one is coarse-grained at once by the cell's sampler into per-block sums,
+  so the transient is on record in blocks too;
+* end of the window: with ``steady = "test"``, the stationarity test of the window, and an
+  extension of the run by half a window while it fails (up to ``travel_max``).
 
-Schedule: step 0 … ``n_steady`` transient (``travel_steady / V`` time), then
-``n_snapshots`` snapshots every ``interval`` steps (``travel_average / V`` time).
+Schedule (:func:`schedule`): step 0 … ``n_steady`` transient (``travel_steady / V`` time),
+then ``n_snapshots`` snapshots every ``interval`` steps (``travel_average / V`` time).
 """
 from __future__ import annotations
 
@@ -308,7 +311,8 @@ def schedule(cell, dt):
     n_max = n_total
     if cell.steady == "test":
         n_cap = int(round(cell.travel_max / cell.V / dt))
-        n_max = max(n_total, sample_start + int(round((n_cap - sample_start) / block_steps)) * block_steps)
+        # whole blocks up to the cap (the tolerance absorbs the rounding of travel to steps)
+        n_max = max(n_total, sample_start + int(math.floor((n_cap - sample_start) / block_steps + 1e-6)) * block_steps)
     grow = cell.grow_fraction < 1 and getattr(cell, "start", "loose") == "loose"
     grow_time = min(cell.grow_time, 0.25 * t_steady) if grow else 0.0
     n_grow = int(round(grow_time / dt))

@@ -102,6 +102,7 @@ def rebin(ds, k):
                    combine_attrs="override")
     out.attrs = dict(ds.attrs)
     out.attrs["cell_n_blocks"] = k
+    out.attrs["window_start_travel"] = float(block_start_travel(out)[0])
     return out
 
 

@@ -126,14 +126,14 @@ def planar_bulk(ds, exclude=None, stress="contact", average="area", flow="disp")
     delete-one-block jackknife errors; ``I_floor`` is the noise floor of I (as in
     :mod:`ngf.measure.radial`).
     """
-    from ngf.measure.radial import Z_FLOOR
+    from ngf.measure.radial import FLOWS, Z_FLOOR
 
     if exclude is None:
         exclude = float(ds.attrs["cell_exclude"])
     y = ds["y"].values
     r_wall = float(ds.attrs.get("cell_wall_radius", 1.0))
     check_choice("average", average, AVERAGE)
-    check_choice("flow", flow, ("disp", "snapshots"))
+    check_choice("flow", flow, FLOWS)
     vname = "v_x_disp" if flow == "disp" and "v_x_disp" in ds else "v_x"
     sxx, sxy, syy = stress_fields(ds, ("xx", "xy", "yy"), stress)
     blocks, area = [], []

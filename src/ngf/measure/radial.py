@@ -16,8 +16,13 @@ block smoothed by a central moving average of width d:
   the signal, the creeping zone);
 * standard errors of every profile by the delete-one-block jackknife;
 * the noise floor of I, ``I_floor = Z_FLOOR · se(s) / sqrt(P)``: below it the measured
-  shear rate does not differ from zero at about 95 % confidence, and a point there says
-  nothing about the creep (``creep_resolved`` is False).
+  shear rate does not differ from zero (at 91 % confidence for 8 independent blocks, t₇),
+  and a point there says nothing about the creep (``creep_resolved`` is False).  The cut is
+  made on the measured I, so the points kept just above the floor lean high; the
+  calibration range starts well above the floor in ngf's runs (docs/calibration.md).  The
+  errors and the floor take the blocks as independent; where blocks are correlated (the
+  creep of the annulus over blocks of 25 travel) they are too small by up to sqrt(τ), which
+  is why long windows should be analysed in batches (:func:`ngf.measure.blocks.rebin`).
 
 The velocity is by default the time mean from the grains' displacements
 (``flow="disp"``, files of ngf ≥ 0.2: every step of the window counts, not only the
@@ -40,7 +45,7 @@ from ngf.errors import check_choice
 from ngf.measure.bulk import AVERAGE, jackknife, mean_err, stress_fields
 from ngf.measure.profiles import moving_average
 
-#: the noise floor of I in standard errors of the shear rate (two-sided ~95 %)
+#: the noise floor of I in standard errors of the shear rate
 Z_FLOOR = 2.0
 FLOWS = ("disp", "snapshots")
 
@@ -86,7 +91,8 @@ def radial_profiles(ds, smooth=None, stress="contact", average="area", flow="dis
     (n_blocks, n_r)) of the linear fields ``v_theta, sigma_rt, P`` and of the per-block
     ``mu, I`` (each block on its own: noisy, for diagnostics only); with ``n_boot > 0``,
     ``mu_boot, I_boot`` (shape (n_boot, n_r)), the profiles of ``n_boot`` resamplings of
-    the blocks with replacement (``numpy.random.default_rng(seed)``), for the calibration's
+    the blocks with replacement (``numpy.random.default_rng(seed)``; give each run its own
+    seed, e.g. from ``numpy.random.SeedSequence.spawn``), for the calibration's
     bootstrap; and the scalars of :func:`annular_summary` plus ``n_blocks`` and ``flow``
     (the velocity variable used).
     ``stress``: ``"contact"`` (default) or ``"total"`` (contact + kinetic);

@@ -32,7 +32,8 @@ scatter (the loose start's compaction and creep decay), and the study of A again
 transient (``validation/steady_reference``) is the evidence that A has stopped moving.
 The quantities:
 
-* annulus: the inner-wall stress ``S_w``, the outer radius ``R_o``, and the creep flux —
+* annulus: the inner-wall stress ``S_w``, the packing of the cell (``phi_cell``, which goes
+  as ``1/(R_o² − R²)``: a change of the outer radius at constant grains), and the creep flux —
   the mean of ``v_θ`` over the radii where the window's ``I`` lies in each decade of the
   calibration range (5·10⁻⁴ … 5·10⁻³ and 5·10⁻³ … 5·10⁻², above the noise floor);
 * planar: the top-wall stress ratio, the top-wall height, the bulk shear rate and the bulk
@@ -53,32 +54,14 @@ ALPHA = 0.05
 CREEP_BANDS = ((5e-4, 5e-3), (5e-3, 5e-2))
 
 
-def integrated_autocorrelation(x, kmax=None):
-    """τ = 1 + 2 Σ ρ_k (initial positive sequence) of a series, in samples; ≥ 1."""
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
-    n = x.size
-    if n < 4:
-        return 1.0
-    x = x - x.mean()
-    c0 = float(np.dot(x, x)) / n
-    if c0 <= 0:
-        return 1.0
-    kmax = max(1, n // 3) if kmax is None else kmax
-    tau = 1.0
-    for k in range(1, kmax + 1):
-        rho = float(np.dot(x[:-k], x[k:])) / n / c0
-        if rho <= 0:
-            break
-        tau += 2.0 * rho
-    return max(1.0, tau)
-
-
 def block_correlation_time(series):
     """τ of a short block series from the lag-1 autocorrelation of its residuals about a
     straight line, as for AR(1) noise: ``τ = (1 + ρ)/(1 − ρ)`` with ρ the lag-1 estimate
-    corrected for its small-sample bias (``ρ + 2 (1 + 4ρ)/n``), clipped to [0, 0.9].  The
-    line is removed so that a steady drift does not pass for correlated noise."""
+    corrected for its small-sample bias (``ρ + 2 (1 + 4ρ)/n``: twice the usual correction, for
+    the line removed; conservative, τ = 1.29 for 16 uncorrelated blocks), clipped to
+    [0, 0.9].  The line is removed so that a steady drift does not pass for correlated noise.
+    The two parts are compared as if they were independent of each other; their positive
+    covariance across the boundary makes the test more conservative still."""
     x = np.asarray(series, float)
     n = x.size
     if n >= 3:
@@ -112,7 +95,7 @@ def compare(before, window, scale=None):
     return (float(b.mean() - a.mean()) / sc, se, tau, dof)
 
 
-def test_series(series, n_window, n_before, tolerance=None, alpha=ALPHA):
+def steadiness(series, n_window, n_before, tolerance=None, alpha=ALPHA):
     """Steadiness of block series ``{name: values}`` (time order, the window last).
 
     ``n_before``: how many blocks before the window to compare with (0: the window's halves);
@@ -178,13 +161,14 @@ def stationarity(ds, alpha=ALPHA, tolerance=None):
         series, tols = _annular_series(ds, allb, tol)
     else:
         series, tols = _planar_series(allb, tol)
-    out = test_series(series, n, before, tols, alpha)
+    out = steadiness(series, n, before, tols, alpha)
     out["window_start_travel"] = float(ds.attrs.get("window_start_travel", float("nan")))
     return out
 
 
 def _annular_series(ds, allb, tol):
-    from ngf.measure.radial import radial_profiles
+    from ngf.measure.profiles import moving_average
+    from ngf.measure.radial import radial_profiles, velocity_name
 
     R = float(ds.attrs["cell_R"])
     theta = float(ds.attrs["cell_theta"])
@@ -194,15 +178,22 @@ def _annular_series(ds, allb, tol):
               "phi_cell": 1.0 / (ro * ro - R * R)}
     tols = {"S_w": tol["S_w"], "phi_cell": tol["phi_cell"]}
     win = radial_profiles(ds)
-    allp = radial_profiles(allb)
-    r_all = allp["r"]
+    grid = ds["r"].values
+    first = int(np.searchsorted(grid, win["r"][0] - 1e-9))     # the window's radii on the grid
+    width = float(ds.attrs.get("cell_smooth", 1.0))
+    v = np.asarray(allb[velocity_name(allb)].values, float)
+    if width > 0:
+        v = moving_average(v, grid[1] - grid[0], width, axis=-1)
+    v = v[:, first:first + win["r"].size]
     for lo, hi in CREEP_BANDS:
         sel = win["creep_resolved"] & (win["I"] >= lo) & (win["I"] < hi)
-        rr = win["r"][sel]
-        m = np.isin(np.round(r_all, 9), np.round(rr, 9))
         name = f"creep I {lo:.0e}-{hi:.0e}"
-        if m.sum() >= 3:
-            series[name] = np.nanmean(allp["v_theta_blocks"][:, m], axis=1)
+        if sel.sum() >= 3:
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                series[name] = np.nanmean(v[:, sel], axis=1)
             tols[name] = tol["creep"]
     return series, tols
 

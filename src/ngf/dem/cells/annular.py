@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 import numba as nb
 import numpy as np
 
-from ngf.dem.cells.protocol import check_protocol, load_start, warm_state
+from ngf.dem.cells.protocol import check_protocol, check_start_material, load_start, warm_state
 from ngf.dem.contact import GEOM_ANNULAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
 from ngf.dem.walls import N_W, N_WP, W_P2, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_R, WP_VW
@@ -90,7 +90,7 @@ class AnnularCell:
         c("grow_time", 0.0, 1e6)
         c("dr", 0.001, 1.0)
         c("smooth", 0.0, 10.0)
-        check_protocol(self, (self.R + WALL_RADIUS) * self.theta)
+        check_protocol(self, self.R * self.theta)     # grains turn at most with the wall, V/R
         if self.R * self.theta / (2 * WALL_RADIUS) < 2:
             raise ParameterError(f"R = {self.R!r}: the inner wall of the sector holds fewer than 2 wall grains "
                                  f"of diameter {2 * WALL_RADIUS:g} (need R·Θ ≥ {4 * WALL_RADIUS:g})")
@@ -114,6 +114,7 @@ class AnnularCell:
         return a
 
     def check_engine(self, material, skin):
+        check_start_material(self, material)
         rmax = 0.5 * (1 + material.polydispersity)
         cut = max(2 * rmax, rmax + WALL_RADIUS) + skin
         arc = (self.R + WALL_RADIUS) * self.theta

@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ngf.dem.cells.protocol import check_protocol, load_start, warm_state
+from ngf.dem.cells.protocol import check_protocol, check_start_material, load_start, warm_state
 from ngf.dem.contact import GEOM_PLANAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
 from ngf.dem.walls import N_W, N_WP, W_F2Y, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_VW
@@ -120,6 +120,7 @@ class PlanarCell:
         return int(round(self.packing * self.gap * self.width / mean_area))
 
     def check_engine(self, material, skin):
+        check_start_material(self, material)
         rmax = 0.5 * (1 + material.polydispersity)
         cut = max(2 * rmax, rmax + WALL_RADIUS) + skin
         if self.width <= 2 * cut:

@@ -1,8 +1,9 @@
 """The checks of the run protocol that both shear cells share (SPEC §5).
 
 ``start``: ``"loose"`` (the paper's: grains at random, grown to full size while sheared) or
-a warm start from the final configuration of a run or state file of the same cell
-(``ngf:NAME`` for the steady states shipped with ngf); the tangential springs start at zero.
+a warm start from the final configuration of a run or state file of the same cell and
+material (``ngf:NAME`` for the steady states shipped with ngf); the tangential springs start
+at zero, and the seed plays no part (the start is the whole initial state).
 
 ``steady``: ``"fixed"`` (the paper's protocol: the window starts after the wall has
 travelled ``travel_steady``) or ``"test"`` (the same, then the transient is extended by half
@@ -93,6 +94,24 @@ def load_start(cell):
                                  f"this cell has {k} = {getattr(cell, k)!r}")
     out["attrs"] = attrs
     return out
+
+
+def check_start_material(cell, material):
+    """A warm start is the steady state of its own material only: refuse a start file made
+    with another material (ParameterError naming the property)."""
+    if cell.start == "loose":
+        return
+    import numpy as np
+
+    attrs = load_start(cell)["attrs"]
+    for k, v in material.as_attrs().items():
+        if k not in attrs:
+            continue
+        same = (np.isclose(float(attrs[k]), float(v), rtol=1e-12) if isinstance(v, (int, float))
+                and not isinstance(v, bool) else str(attrs[k]) == str(v))
+        if not same:
+            raise ParameterError(f"start = {cell.start!r}: made with {k} = {attrs[k]!r}, this run has "
+                                 f"{k} = {v!r} (a state is the steady state of its own material)")
 
 
 def warm_state(src):
