@@ -1,13 +1,33 @@
 """Running the DEM runs of a campaign: cache look-up, local processes or Dask.
 
-Workers only simulate and return the run's ``xarray.Dataset``; the calling
-process seals it (hash, specification, checksum) and writes it atomically into
-the cache.  So a cluster needs no shared file system, and an interrupted
-campaign loses only the runs in flight.  Runs are started longest first.
+Runs are started longest first (the critical path first).
+
+Local execution (the default): one worker process per run, at most ``workers`` at a time.
+Each worker simulates, seals and writes its run file atomically, checkpointing every
+minute.  The campaign process holds two shared arrays, one slot per run: the threads the
+run may use, which it rewrites whenever a run ends — the cores a finished run frees go to
+the running runs that can use threads (cells of ``AUTO_THREADS_MIN_GRAINS`` grains or
+more), most expensive first, and a run takes them at its next event (results do not depend
+on the threads, to the last bit) — and the grain-steps the run has done, which the worker
+updates at every event, so the campaign's progress bar and ETA move during long runs.  It
+writes ``DIR/status.json`` every few seconds, which ``ngf campaign status DIR`` reads.
+
+Stopping: SIGINT, SIGTERM or SIGHUP to the campaign process passes SIGTERM to every worker,
+which checkpoints at its next event and exits; workers still there after
+``STOP_GRACE`` seconds are killed.  A worker whose campaign process has died gets SIGTERM
+from the kernel (Linux ``PR_SET_PDEATHSIG``) or notices it within a second, and stops the
+same way.  The same command resumes from the checkpoints.
+
+Dask (``scheduler``): workers only simulate and return the run's ``xarray.Dataset``; the
+calling process seals it and writes it into the cache, so a cluster needs no shared file
+system, and workers report their progress through a Dask ``Variable`` per run.
 """
 from __future__ import annotations
 
+import json
 import logging
+import os
+import signal
 import time
 from pathlib import Path
 
@@ -15,6 +35,11 @@ from ngf.campaign.cache import load_verified, run_path, seal
 from ngf.errors import ParameterError
 
 log = logging.getLogger("ngf.campaign")
+
+#: seconds a stopping campaign waits for its workers to checkpoint before it kills them
+STOP_GRACE = 20.0
+#: seconds between two writes of status.json
+STATUS_EVERY = 2.0
 
 
 def build(spec):
@@ -34,7 +59,8 @@ def n_grains(spec):
 
 
 def estimated_cost(spec):
-    """Grain-steps the run will take (for ordering and the ETA)."""
+    """Grain-steps the run will take (for ordering and the ETA; a run whose transient is
+    extended takes more, and the bar grows when it reports so)."""
     from ngf.dem.run import schedule
 
     mat, cell = build(spec)
@@ -42,31 +68,52 @@ def estimated_cost(spec):
     return cell.n_grains(mat) * schedule(cell, dt)["n_total"]
 
 
-def simulate(spec, checkpoint=None, threads=1):
+def simulate(spec, checkpoint=None, threads=1, control=None):
     """Run one specification; return the sealed Dataset (called in workers).
 
     With ``checkpoint`` (local execution) the run checkpoints there every minute and
     resumes from it, so a killed campaign loses minutes of a long run, not the run.
-    ``threads`` does not change a number of the result (see ngf.dem.run.Simulation).
+    ``threads`` and ``control`` (see :func:`ngf.dem.run`) do not change a number of the result.
     """
     from ngf.dem import run
 
     mat, cell = build(spec)
     ds = run(cell, mat, seed=spec["seed"], integrator=spec["integrator"],
              dt_fraction=spec["dt_fraction"], skin=spec["skin"], threads=threads,
-             checkpoint=checkpoint, checkpoint_every=60.0, resume=checkpoint is not None)
+             checkpoint=checkpoint, checkpoint_every=60.0, resume=checkpoint is not None,
+             control=control)
     return seal(ds, spec)
 
 
-def threads_per_run(n_grains, workers, cores):
-    """Threads for one run of a local campaign with ``workers`` runs at a time on ``cores``
-    idle cores: the cores a worker has to itself, for cells large enough that threads pay
-    (``ngf.dem.run.AUTO_THREADS_MIN_GRAINS``), else one.
+def allocate(running, cores, top):
+    """Threads for each running run: one each, and the cores left over to those that can
+    use threads, most remaining work first, as evenly as possible.
 
-    Processes beat threads whenever there are runs enough for every core (no waits between
-    threads, nothing shared), so threads only take up cores that no run would use: a campaign
-    with fewer runs to do than cores, or one run at a time (``--workers 1``).
+    ``running``: ``{key: (remaining grain-steps, can use threads)}``; ``cores``: the cores
+    the campaign may use; ``top``: the most threads a run may have (numba's).  Returns
+    ``{key: threads}``.
     """
+    out = {k: 1 for k in running}
+    spare = max(0, int(cores) - len(running))
+    able = sorted((k for k, (_, ok) in running.items() if ok), key=lambda k: -running[k][0])
+    while spare > 0 and able:
+        given = False
+        for k in able:
+            if spare == 0:
+                break
+            if out[k] < top:
+                out[k] += 1
+                spare -= 1
+                given = True
+        if not given:
+            break
+    return out
+
+
+def threads_per_run(n_grains, workers, cores):
+    """Threads for one run when threads are fixed at its start (``rebalance=False``): the
+    cores a worker has to itself, for cells large enough that threads pay
+    (``ngf.dem.run.AUTO_THREADS_MIN_GRAINS``), else one."""
     import numba
 
     from ngf.dem.run import AUTO_THREADS_MIN_GRAINS
@@ -94,16 +141,52 @@ def parse_scheduler(address):
     return ("remote", address)
 
 
-def execute(specs, folder, workers=None, scheduler=None, progress=True):
+def check_scheduler(address):
+    """Parse a scheduler address and make sure Dask is there to use it (before anything is
+    written)."""
+    sched = parse_scheduler(address)
+    if sched is not None:
+        try:
+            import dask.distributed  # noqa: F401
+        except ImportError:
+            raise ParameterError("scheduler: dask.distributed is not installed (pip install 'ngf[dask]')") from None
+    return sched
+
+
+class _Stop:
+    """SIGINT, SIGTERM and SIGHUP to the campaign process: remember the signal, raise
+    KeyboardInterrupt in the main loop (which stops the workers)."""
+
+    SIGNALS = tuple(s for s in (signal.SIGINT, signal.SIGTERM, getattr(signal, "SIGHUP", None)) if s)
+
+    def __init__(self):
+        self.signum = 0
+        self._old = {}
+        for sig in self.SIGNALS:
+            try:
+                self._old[sig] = signal.signal(sig, self._handler)
+            except ValueError:      # not the main thread
+                pass
+
+    def _handler(self, signum, frame):
+        self.signum = signum
+        raise KeyboardInterrupt(f"stopped by signal {signum}")
+
+    def restore(self):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
+def execute(specs, folder, workers=None, scheduler=None, progress=True, rebalance=True):
     """Make sure every run of ``specs`` has a verified file in ``folder/runs``.
 
     Returns a list of dicts (spec, path, cached, wall_time) in the order of ``specs``.
+    ``rebalance=False`` fixes each run's threads when it starts (for comparison).
     """
-    import os
-
     from ngf.io import write_dataset
 
     folder = Path(folder)
+    sched = check_scheduler(scheduler)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
     todo = []
     results = [None] * len(specs)
@@ -120,82 +203,262 @@ def execute(specs, folder, workers=None, scheduler=None, progress=True):
     if not todo:
         return results
     cost = {i: estimated_cost(specs[i]) for i in todo}
-    todo.sort(key=lambda i: -cost[i])           # longest first
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    todo.sort(key=lambda i: -cost[i])           # longest first: the critical path first
+    bar = _Bar(sum(cost.values()), len(todo), progress)
+    done = []
 
-        bar = tqdm(total=sum(cost.values()), unit="grain-step", unit_scale=True, dynamic_ncols=True,
-                   desc=f"campaign 0/{len(todo)} runs")
-    done = 0
-
-    def finish(i, ds):
-        nonlocal done
+    def finish(i, ds=None, info=None):
         path = run_path(folder, specs[i])
-        write_dataset(ds, path)
-        done += 1
+        if ds is not None:
+            write_dataset(ds, path)
+            info = {k: ds.attrs[k] for k in ("n_grains", "steps", "wall_time_s", "grain_steps_per_s")}
+        done.append(i)
         results[i] = {"spec": specs[i], "path": str(path), "cached": False,
-                      "wall_time": float(ds.attrs.get("wall_time_s", float("nan")))}
+                      "wall_time": float(info.get("wall_time_s", float("nan")))}
         log.info("finished %s (%s, %d grains, %d steps, %.0f s, %.3g grain-steps/s)", path.name,
-                 specs[i]["kind"], ds.attrs["n_grains"], ds.attrs["steps"], ds.attrs["wall_time_s"],
-                 ds.attrs["grain_steps_per_s"])
-        if bar is not None:
-            bar.set_description(f"campaign {done}/{len(todo)} runs")
-            bar.update(cost[i])
+                 specs[i]["kind"], info["n_grains"], info["steps"], info["wall_time_s"],
+                 info["grain_steps_per_s"])
+        bar.finish(cost[i], info["n_grains"] * info["steps"])
 
-    sched = parse_scheduler(scheduler)
     t0 = time.perf_counter()
     try:
         if sched is not None:
-            _run_dask(specs, todo, sched, finish)
+            _run_dask(specs, todo, sched, finish, bar, cost)
         else:
-            from ngf.dem.run import idle_cores
-
             workers = workers or min(len(todo), os.cpu_count() or 1)
-            cores = idle_cores()
-            threads = {i: threads_per_run(n_grains(specs[i]), workers, cores) for i in todo}
-            if workers <= 1:
-                for i in todo:
-                    log.info("running %s (%d thread%s)", run_path(folder, specs[i]).name,
-                             threads[i], "" if threads[i] == 1 else "s")
-                    finish(i, simulate(specs[i], _ckpt(folder, specs[i]), threads[i]))
-            else:
-                _run_pool(specs, todo, workers, finish, folder, threads)
+            _run_local(specs, todo, workers, folder, finish, bar, cost, rebalance)
     finally:
-        if bar is not None:
-            bar.close()
-    log.info("%d runs done in %.0f s", done, time.perf_counter() - t0)
+        bar.close()
+    log.info("%d runs done in %.0f s", len(done), time.perf_counter() - t0)
     return results
 
 
-def _run_pool(specs, todo, workers, finish, folder, threads):
+class _Bar:
+    """The campaign's progress bar: grain-steps of finished runs plus those reported by the
+    running ones; the total grows when a run turns out longer than estimated."""
+
+    def __init__(self, total, n_runs, show):
+        self.n_runs = n_runs
+        self.n_done = 0
+        self.base = 0.0           # grain-steps of finished runs
+        self.total = float(total)
+        self.bar = None
+        if show:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.total, unit="grain-step", unit_scale=True, dynamic_ncols=True,
+                            desc=f"campaign 0/{n_runs} runs", smoothing=0.05)
+
+    def update(self, running):
+        """``running``: {key: (done grain-steps, total grain-steps of the run now)}."""
+        if self.bar is None:
+            return
+        extra = sum(max(0.0, t - e) for d, t, e in running.values())
+        pos = self.base + sum(d for d, _, _ in running.values())
+        want = self.total + extra
+        if want > self.bar.total:
+            self.bar.total = want
+        self.bar.n = min(pos, self.bar.total)
+        self.bar.refresh()
+
+    def finish(self, estimate, actual):
+        self.n_done += 1
+        self.base += actual
+        self.total += max(0.0, actual - estimate)
+        if self.bar is not None:
+            self.bar.set_description(f"campaign {self.n_done}/{self.n_runs} runs")
+            self.bar.total = max(self.bar.total, self.total)
+            self.bar.n = min(self.base, self.bar.total)
+            self.bar.refresh()
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+class SharedControl:
+    """The worker's side of the shared arrays (see the module notes)."""
+
+    def __init__(self, slot, threads, progress, totals):
+        self.slot = slot
+        self._threads, self._progress, self._totals = threads, progress, totals
+
+    def threads(self):
+        return int(self._threads[self.slot])
+
+    def report(self, steps, total, n_flow):
+        self._progress[self.slot] = float(steps) * n_flow
+        self._totals[self.slot] = float(total) * n_flow
+
+
+def _watch_parent(parent):
+    """Stop this worker (SIGTERM to itself) when the campaign process is gone."""
+    import threading
+
+    try:                                    # Linux: the kernel sends SIGTERM when the parent dies
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))     # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+    def watch():
+        while True:
+            if os.getppid() != parent:
+                os.kill(os.getpid(), signal.SIGTERM)
+                return
+            time.sleep(1.0)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def _worker(spec, checkpoint, path, slot, threads, progress, totals, queue, parent):
+    """One run in a worker process: simulate, seal, write atomically, report to ``queue``."""
+    from ngf.io import write_dataset
+
+    _watch_parent(parent)
+    try:
+        ds = simulate(spec, checkpoint, threads=int(threads[slot]),
+                      control=SharedControl(slot, threads, progress, totals))
+        write_dataset(ds, path)
+        queue.put((slot, "ok", {k: ds.attrs[k] for k in ("n_grains", "steps", "wall_time_s",
+                                                          "grain_steps_per_s")}))
+    except KeyboardInterrupt as exc:
+        queue.put((slot, "stopped", str(exc)))
+    except BaseException as exc:            # noqa: BLE001 - reported to the campaign process
+        import traceback
+
+        queue.put((slot, "error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+
+
+def _run_local(specs, todo, workers, folder, finish, bar, cost, rebalance):
     import multiprocessing as mp
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    import queue as queue_mod
+
+    import numba
+
+    from ngf.dem.run import AUTO_THREADS_MIN_GRAINS, idle_cores
 
     ctx = mp.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-        futs = {}
-        for i in todo:
-            log.info("submitting %s (%d thread%s)", run_path(folder, specs[i]).name, threads[i],
-                     "" if threads[i] == 1 else "s")
-            futs[ex.submit(simulate, specs[i], _ckpt(folder, specs[i]), threads[i])] = i
-        pending = set(futs)
-        try:
-            while pending:
-                ready, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in ready:
-                    finish(futs[f], f.result())
-        except BaseException:
-            for f in pending:
-                f.cancel()
-            raise
-
-
-def _run_dask(specs, todo, sched, finish):
+    n = len(todo)
+    threads = ctx.Array("i", n, lock=False)
+    progress = ctx.Array("d", n, lock=False)
+    totals = ctx.Array("d", n, lock=False)
+    queue = ctx.Queue()
+    cores = idle_cores()
+    top = numba.config.NUMBA_NUM_THREADS
+    grains = {k: n_grains(specs[i]) for k, i in enumerate(todo)}
+    pending = list(range(n))                 # slots, longest first
+    running = {}                             # slot -> process
+    status = _Status(folder, specs, todo)
+    stop = _Stop()
+    last = 0.0
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise ParameterError("scheduler: dask.distributed is not installed (pip install 'ngf[dask]')") from None
+        while pending or running:
+            while pending and len(running) < workers:
+                k = pending.pop(0)
+                threads[k] = (threads_per_run(grains[k], workers, cores) if not rebalance else 1)
+                path = run_path(folder, specs[todo[k]])
+                p = ctx.Process(target=_worker, daemon=False, name=f"ngf-run-{path.stem}",
+                                args=(specs[todo[k]], _ckpt(folder, specs[todo[k]]), str(path), k,
+                                      threads, progress, totals, queue, os.getpid()))
+                p.start()
+                running[k] = p
+                log.info("started %s (pid %d)", path.name, p.pid)
+            if rebalance:
+                share = allocate({k: (max(totals[k] or cost[todo[k]], cost[todo[k]]) - progress[k],
+                                      grains[k] >= AUTO_THREADS_MIN_GRAINS) for k in running}, cores, top)
+                for k, t in share.items():
+                    if threads[k] != t:
+                        threads[k] = t
+                        log.info("%s now has %d thread%s", run_path(folder, specs[todo[k]]).name, t,
+                                 "" if t == 1 else "s")
+            def handle(msg):
+                k, what, info = msg
+                proc = running.pop(k, None)
+                if proc is not None:
+                    proc.join()
+                if what == "ok":
+                    finish(todo[k], info=info)
+                elif what == "stopped":
+                    raise KeyboardInterrupt(info)
+                else:
+                    raise RuntimeError(f"run {run_path(folder, specs[todo[k]]).name} failed: {info}")
+
+            try:
+                handle(queue.get(timeout=0.5))
+            except queue_mod.Empty:
+                pass
+            for k, proc in list(running.items()):
+                if k in running and not proc.is_alive():
+                    try:                      # a worker's last message arrives after it exits
+                        while k in running:
+                            handle(queue.get(timeout=2.0))
+                    except queue_mod.Empty:
+                        running.pop(k)
+                        raise RuntimeError(f"the worker of {run_path(folder, specs[todo[k]]).name} "
+                                           f"died (exit code {proc.exitcode})") from None
+            now = time.perf_counter()
+            bar.update({k: (progress[k], totals[k] or cost[todo[k]], cost[todo[k]]) for k in running})
+            if now - last >= STATUS_EVERY:
+                status.write({todo[k]: (running[k].pid, threads[k], progress[k], totals[k] or cost[todo[k]])
+                              for k in running})
+                last = now
+    except BaseException:
+        _stop_workers(running)
+        raise
+    finally:
+        stop.restore()
+        status.close()
+
+
+def _stop_workers(running):
+    """SIGTERM to every running worker (each checkpoints at its next event and exits), then
+    SIGKILL to those still there after STOP_GRACE seconds."""
+    for proc in running.values():
+        if proc.is_alive():
+            try:
+                os.kill(proc.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+    t_end = time.monotonic() + STOP_GRACE
+    for proc in running.values():
+        proc.join(max(0.0, t_end - time.monotonic()))
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
+    if running:
+        log.info("stopped %d running run%s (checkpoints kept)", len(running), "" if len(running) == 1 else "s")
+
+
+class _Status:
+    """``DIR/status.json``: the campaign process, and each running run's progress."""
+
+    def __init__(self, folder, specs, todo):
+        self.path = Path(folder) / "status.json"
+        self.specs = specs
+
+    def write(self, running):
+        from ngf.io import write_text
+
+        runs = {run_path(self.path.parent, self.specs[i]).name: {
+            "pid": int(pid), "threads": int(t), "grain_steps": float(d), "of": float(tot)}
+            for i, (pid, t, d, tot) in running.items()}
+        try:
+            write_text(self.path, json.dumps({"pid": os.getpid(), "updated": time.time(), "running": runs}))
+        except OSError:
+            pass
+
+    def close(self):
+        try:
+            self.path.unlink()
+        except OSError:
+            pass
+
+
+def _run_dask(specs, todo, sched, finish, bar, cost):
+    from dask.distributed import Client, LocalCluster, Variable, wait
+
     cluster = None
     if sched[0] == "local":
         cluster = LocalCluster(n_workers=sched[1], threads_per_worker=1, processes=True,
@@ -206,11 +469,53 @@ def _run_dask(specs, todo, sched, finish):
     try:
         futs = {}
         for rank, i in enumerate(todo):
-            futs[client.submit(simulate, specs[i], pure=False, priority=len(todo) - rank,
-                               retries=2, key=f"ngf-run-{i}-{specs[i]['kind']}")] = i
-        for fut in as_completed(list(futs)):
-            finish(futs[fut], fut.result())
+            key = f"ngf-run-{i}-{specs[i]['kind']}"
+            futs[client.submit(_dask_simulate, specs[i], key, pure=False, priority=len(todo) - rank,
+                               retries=2, key=key)] = i
+        pending = set(futs)
+        while pending:
+            try:
+                ready, pending = wait(pending, timeout=1.0, return_when="FIRST_COMPLETED")
+            except TimeoutError:              # none finished within the second
+                ready = set()
+            for f in ready:
+                finish(futs[f], f.result())
+            seen = {}
+            for f in pending:
+                try:
+                    d, tot = Variable(f"progress-{f.key}", client=client).get(timeout=0.01)
+                except Exception:       # noqa: BLE001 - not reported yet
+                    continue
+                seen[f] = (d, tot, cost[futs[f]])
+            bar.update(seen)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+class _DaskControl:
+    """A Dask task's progress, in a Variable the campaign process polls (every 2 s of wall)."""
+
+    def __init__(self, key):
+        from dask.distributed import Variable
+
+        self.var = Variable(f"progress-{key}")
+        self.last = 0.0
+
+    def threads(self):
+        return None
+
+    def report(self, steps, total, n_flow):
+        now = time.monotonic()
+        if now - self.last >= STATUS_EVERY:
+            self.last = now
+            try:
+                self.var.set((float(steps) * n_flow, float(total) * n_flow))
+            except Exception:       # noqa: BLE001 - progress is best effort
+                pass
+
+
+def _dask_simulate(spec, key):
+    """A Dask task: the run, with its progress reported as it goes."""
+    return simulate(spec, control=_DaskControl(key))

@@ -27,6 +27,9 @@ def register(sub):
     show = cs.add_parser("show", help="print a preset as TOML (copy it, edit it, pass it with --campaign)")
     show.add_argument("preset", help="quick | paper")
     show.set_defaults(func=show_preset)
+    st = cs.add_parser("status", help="what a campaign folder holds: runs done, running (with progress), missing")
+    st.add_argument("folder", help="the output folder of `ngf reproduce`")
+    st.set_defaults(func=campaign_status)
     c.set_defaults(func=lambda a: c.print_help() or 2)
 
 
@@ -53,9 +56,9 @@ def reproduce(args):
     if args.workers is not None:
         check_number("workers", args.workers, 1, 4096, integer=True)
     if args.scheduler is not None:
-        from ngf.campaign.execute import parse_scheduler
+        from ngf.campaign.execute import check_scheduler
 
-        parse_scheduler(args.scheduler)
+        check_scheduler(args.scheduler)
     out = _out_folder(args.out or f"ngf-{camp.campaign['name']}")
     for w in camp.warnings():
         print(f"ngf: warning: {w}", file=sys.stderr)
@@ -81,3 +84,48 @@ def show_preset(args):
     from ngf.campaign import Campaign
 
     sys.stdout.write(Campaign.preset(args.preset).to_toml())
+
+
+def campaign_status(args):
+    """``ngf campaign status DIR``: done, running (from the campaign's status.json while its
+    process lives), interrupted (a checkpoint to resume from) or missing, run by run."""
+    import json
+    import os
+    import time
+
+    from ngf.campaign import Campaign
+    from ngf.campaign.cache import load_verified, run_path
+    from ngf.campaign.execute import estimated_cost
+
+    folder = Path(args.folder)
+    if not (folder / "campaign.toml").is_file():
+        raise ParameterError(f"folder = {args.folder!r}: holds no campaign.toml (not an `ngf reproduce` output folder)")
+    camp = Campaign.load(folder / "campaign.toml")
+    running, alive = {}, False
+    try:
+        st = json.loads((folder / "status.json").read_text())
+        os.kill(int(st["pid"]), 0)
+        alive = time.time() - float(st["updated"]) < 60
+        running = st["running"] if alive else {}
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    rows, n = [], {"done": 0, "running": 0, "interrupted": 0, "missing": 0}
+    for s in camp.runs():
+        path = run_path(folder, s)
+        what = s["kind"] + (f" V = {s['cell']['V']:g}" if s["kind"] == "planar" else f" R = {s['cell']['R']:g}")
+        what = f"μ_surf = {s['material']['mu_surf']:g}, {what}"
+        if load_verified(path, s) is not None:
+            state, extra = "done", ""
+        elif path.name in running:
+            r = running[path.name]
+            state = "running"
+            extra = f"{100 * r['grain_steps'] / max(r['of'], 1):.0f} % of {r['of']:.3g} grain-steps, {r['threads']} thread(s)"
+        elif Path(str(path) + ".ckpt").exists():
+            state, extra = "interrupted", "checkpoint kept: `ngf reproduce` with the same options resumes it"
+        else:
+            state, extra = "missing", f"{estimated_cost(s):.3g} grain-steps"
+        n[state] += 1
+        rows.append(f"{state:12s} {what:34s} {path.name}  {extra}".rstrip())
+    print("\n".join(rows))
+    head = "a campaign process is running" if alive else "no campaign process is running"
+    print(f"{n['done']} done, {n['running']} running, {n['interrupted']} interrupted, {n['missing']} missing; {head}")

@@ -248,6 +248,17 @@ class Simulation:
             if self._resume:
                 self.rebuild()
 
+    def set_threads(self, threads):
+        """Use ``threads`` threads from now on (a campaign hands a run the cores that finished
+        runs free); the numbers do not depend on it."""
+        t = resolve_threads(threads, self.st.n_flow) if threads is not None else self.threads
+        if t != self.threads:
+            self.threads = t
+            if t > 1:
+                import numba
+
+                numba.set_num_threads(t)
+
     def set_contact_radii(self, scale):
         """Preparation: contact radii = scale × final radii (flowing grains)."""
         st = self.st
@@ -322,11 +333,13 @@ def schedule(cell, dt):
 
 
 def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFAULT_SKIN,
-        progress=False, sim=None, threads=1, checkpoint=None, checkpoint_every=60.0, resume=False):
+        progress=False, sim=None, threads=1, checkpoint=None, checkpoint_every=60.0, resume=False,
+        control=None):
     """Run the whole protocol (SPEC §5) and return an ``xarray.Dataset``.
 
     Order of work, event by event (an event is a record step, every ``interval`` steps):
-    advance the engine to the event (in growth stages while the grains grow), check the
+    advance the engine to the event (in growth stages while the grains grow), take the
+    threads the campaign's ``control`` allows and report the progress to it, check the
     numerical health, record the wall loads, then start sampling (at ``sample_start``) or
     take a snapshot (after it), then checkpoint when due.  At the end of the window, a run
     with ``cell.steady == "test"`` tests the stationarity of its window
@@ -358,6 +371,11 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
     resume : bool
         Continue from the newest good checkpoint at ``checkpoint`` if there is one.  The
         result is bitwise identical to an uninterrupted run.
+    control : object, optional
+        Asked at every event by a campaign that drives the run: ``control.threads()`` (the
+        threads the run may use now: the campaign hands it the cores that finished runs
+        free; results do not depend on it, to the last bit) and ``control.report(steps,
+        total, n_flow)`` (the progress, steps done of the current total).
     """
     from ngf.dem import checkpoint as ck
     from ngf.dem.health import check as check_health
@@ -420,6 +438,9 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
                     sim.set_contact_radii(scale)
                     if scale >= 1.0:
                         rec.grow_end = sim.step
+            if control is not None:
+                sim.set_threads(control.threads())
+                control.report(sim.step, stop, nf)
             check_health(sim, wall0)      # stop a broken run before it records anything
             rec.record()
             if sim.step == sch["sample_start"]:
