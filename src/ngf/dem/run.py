@@ -65,8 +65,11 @@ def available_cores():
         return os.cpu_count() or 1
 
 
-def idle_cores():
-    """Cores not busy with other work now (from the 1-minute load average), at least 1.
+def idle_cores(sample=0.5):
+    """Cores not busy with other work now, at least 1: from the CPU time the machine spent
+    busy over the next ``sample`` seconds (``/proc/stat``), or, where that cannot be read,
+    from the 1-minute load average (which still counts, for a minute, processes that have
+    just ended — the runs of a campaign that just finished, say).
 
     A threaded step waits for all its threads twice per step: on a core that another
     process holds, a thread can wait a whole scheduler tick, and the step then runs many
@@ -75,11 +78,33 @@ def idle_cores():
     import os
 
     cores = available_cores()
+    busy = _busy_cores(sample)
+    if busy is None:
+        try:
+            busy = os.getloadavg()[0]
+        except (AttributeError, OSError):   # pragma: no cover - not Unix
+            return cores
+    return max(1, min(cores, int(cores - busy + 0.5)))
+
+
+def _busy_cores(sample):
+    """Cores' worth of busy CPU time over ``sample`` seconds, or None without /proc/stat."""
+    import os
+
+    def read():
+        with open("/proc/stat") as f:
+            v = [float(x) for x in f.readline().split()[1:]]
+        return sum(v), v[3] + (v[4] if len(v) > 4 else 0.0)       # total, idle + iowait
+
     try:
-        load = os.getloadavg()[0]
-    except (AttributeError, OSError):   # pragma: no cover - not Unix
-        return cores
-    return max(1, min(cores, int(cores - load + 0.5)))
+        t0, i0 = read()
+        time.sleep(sample)
+        t1, i1 = read()
+    except (OSError, ValueError, IndexError):
+        return None
+    if t1 <= t0:
+        return None
+    return (os.cpu_count() or 1) * (1.0 - (i1 - i0) / (t1 - t0))
 
 
 def resolve_threads(threads, n_grains):
