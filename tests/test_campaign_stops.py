@@ -149,3 +149,22 @@ def test_allocation_of_spare_cores():
     assert allocate({"a": (10, True), "b": (50, True)}, 5, 8) == {"a": 2, "b": 3}
     assert allocate({"a": (10, True)}, 16, 4) == {"a": 4}                 # numba's cap
     assert allocate({}, 4, 8) == {}
+
+
+def test_dask_workers_report_progress_while_they_run(tmp_path, monkeypatch):
+    """The campaign bar moves inside runs on Dask too (each task reports through a Variable)."""
+    pytest.importorskip("dask.distributed")
+    import ngf.campaign.execute as ex
+
+    seen = []
+    real = ex._Bar.update
+
+    def spy(self, running):
+        seen.extend(d for d, _, _ in running.values())
+        return real(self, running)
+    monkeypatch.setattr(ex._Bar, "update", spy)
+    monkeypatch.setattr(ex, "STATUS_EVERY", 0.2)
+    text = TINY.read_text().replace("travel_steady = 20.0\ntravel_average = 10.0",
+                                    "travel_steady = 120.0\ntravel_average = 10.0")
+    run_campaign(Campaign.from_toml(text), tmp_path, scheduler="local:1", progress=False)
+    assert any(d > 0 for d in seen), "no progress reported from inside a run"
