@@ -181,7 +181,7 @@ def test_fit_commands_on_run_files(done, tiny, tmp_path, capsys):
 
 
 def test_preset_show_round_trips(capsys):
-    for name in ("quick", "paper"):
+    for name in ("quick", "study", "paper"):
         assert cli(["campaign", "show", name]) == 0
         text = capsys.readouterr().out
         c = Campaign.from_toml(text)
@@ -216,7 +216,7 @@ def test_bad_campaign_file_exit_2_nothing_run(tmp_path, capsys, edit, needle):
 def test_unknown_preset_and_bad_workers(tmp_path, capsys):
     out = tmp_path / "o"
     assert cli(["reproduce", "--preset", "huge", "--out", str(out)]) == 2
-    assert "preset = 'huge': allowed values are 'quick', 'paper'" in capsys.readouterr().err
+    assert "preset = 'huge': allowed values are 'quick', 'study', 'paper'" in capsys.readouterr().err
     assert cli(["reproduce", "--campaign", str(TINY), "--workers", "0", "--out", str(out)]) == 2
     assert cli(["reproduce", "--campaign", str(TINY), "--scheduler", "local:0", "--out", str(out)]) == 2
     assert not out.exists()

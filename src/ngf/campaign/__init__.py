@@ -78,12 +78,41 @@ def report(campaign, folder):
     """Analyse the cached runs and write table2.csv/.md, results.json, figures, report.html."""
     from ngf.campaign.analysis import analyse
     from ngf.report import write_report
+    from ngf.report.build import campaign_meta, snapshots_of
+    from ngf.report.results import as_arrays, figure_data
 
     results, extras = analyse(campaign, folder)
-    return results, write_report(campaign, folder, results, extras)
+    data = [as_arrays(figure_data(r, e)) for r, e in zip(results, extras)]
+    return results, write_report(campaign_meta(campaign), folder, results, data, snapshots_of(extras))
 
 
-def reproduce(campaign, folder, workers=None, scheduler=None, progress=True):
-    """Run, analyse and report a campaign. Returns (results, written files)."""
-    run_campaign(campaign, folder, workers=workers, scheduler=scheduler, progress=progress)
-    return report(campaign, folder)
+def reproduce(campaign, folder, workers=None, scheduler=None, progress=True, results=None):
+    """Run, analyse and report a campaign. Returns (results, written files).
+
+    With ``results`` (a folder), the campaign runs material by material: a material whose
+    result folder there is current (:func:`ngf.report.results.is_current`) is skipped, the
+    others are run into ``folder`` and their result folder is written as soon as their runs
+    are done; the report is then the merged report of ``results``
+    (:func:`ngf.report.results.merged_report`), written there.
+    """
+    if results is None:
+        run_campaign(campaign, folder, workers=workers, scheduler=scheduler, progress=progress)
+        return report(campaign, folder)
+    from ngf.campaign.analysis import analyse
+    from ngf.report import results as rf
+
+    for mat in campaign.materials:
+        one = campaign.only(mat)
+        if rf.is_current(one, results):
+            log.info("mu_surf = %g: result folder %s is current, skipped", mat["mu_surf"],
+                     Path(results) / rf.tag(mat["mu_surf"]))
+            continue
+        run_campaign(one, folder, workers=workers, scheduler=scheduler, progress=progress)
+        (res,), (ex,) = analyse(one, folder)
+        path = rf.export(one, res, ex, folder, results)
+        h = _log_to(Path(folder))
+        log.info("mu_surf = %g: result folder written to %s", mat["mu_surf"], path)
+        log.removeHandler(h)
+        h.close()
+    docs = rf.load(results)
+    return [d["result"] for d in docs], rf.merged_report(results)

@@ -92,6 +92,7 @@ def fit_local(points):
             lin = None
             out["linear_message"] = str(exc)
     out.update({k: float(getattr(loc, k)) for k in ("mu_s", "mu0", "b", "C")})
+    out["I_max"] = loc.I_max
     out["stderr"] = dict(loc.stderr or {})
     info = getattr(loc, "fit_info", {}) or {}
     out["status"] = "ok" if info.get("success", True) else "failed"
@@ -102,7 +103,7 @@ def fit_local(points):
     return loc, out
 
 
-def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0):
+def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0, batches=0):
     """The calibration input of one annular run (a profile for :func:`ngf.calibrate.fit_A`),
     its summary numbers, and the full radial profiles.
 
@@ -110,10 +111,17 @@ def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0):
     I_floor`` (the noise floor: points at or below it are not fitted), the run's ``R``,
     mean ``Ro`` and ``mu_wall = S_w/P_w``, its ``n_blocks``, and with ``n_boot > 0`` the
     bootstrap replicates ``mu_boot, I_boot`` (blocks resampled with replacement, seeded).
+    ``batches > 0``: the window's blocks are merged into that many batches of consecutive
+    blocks first (:func:`ngf.measure.blocks.rebin`), so that the jackknife errors and the
+    bootstrap resample stretches longer than the creep's correlation time; the stationarity
+    test still sees every block.
     """
     from ngf.measure import radial_profiles
+    from ngf.measure.blocks import rebin
 
-    pr = radial_profiles(ds, stress=stress, average=average, n_boot=n_boot, seed=seed)
+    nb = int(ds.sizes["block"])
+    prof_ds = rebin(ds, batches) if 0 < batches < nb else ds
+    pr = radial_profiles(prof_ds, stress=stress, average=average, n_boot=n_boot, seed=seed)
     R = float(ds.attrs["cell_R"])
     r = pr["r"]
     inner = (r > r[0] + 2.0) & (r < r[-1] - 2.0) & np.isfinite(pr["mu"])
@@ -130,6 +138,86 @@ def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0):
                "mu_wall_eq6_fit": K / R ** 2, "P_outer": pr["P_outer"], "P_outer_err": pr["P_outer_err"],
                "n_grains": int(ds.attrs["n_grains"]), **_steady_summary(ds)}
     return prof, summary, pr
+
+
+def local_law(local):
+    """The :class:`~ngf.rheology.LocalRheology` of a result's ``local`` dict (None if the
+    fit failed): what the figures and a merged report use instead of the fitted object."""
+    from ngf.rheology import LocalRheology
+
+    if not local or local.get("mu_s") is None:
+        return None
+    return LocalRheology(local["mu_s"], local["mu0"], local["b"], local["C"], I_max=local.get("I_max"))
+
+
+def spread_about_local(loc, profiles, I_range):
+    """How far the annuli's μ–I points lie from the local law: Δμ = μ_DEM − μ_loc(I_DEM)
+    over the points with I inside ``I_range`` and above their noise floor (the points the
+    calibration of A uses), per geometry (``rms``, ``mean``, ``n_points``) and pooled
+    (``rms``, and ``rms_over_mu_s``, the spread in units of the yield value).
+
+    This is the measure of nonlocality behind the paper's third finding: a local material
+    has all its geometries on one μ(I) curve (spread 0); creep below μ_s (Δμ < 0 far from
+    the wall) and the strengthening of the fast layer (Δμ > 0) make it grow.
+    """
+    lo, hi = I_range
+    rows, pooled = [], []
+    for p in profiles:
+        I, mu = np.asarray(p["I"], float), np.asarray(p["mu"], float)
+        ok = np.isfinite(I) & np.isfinite(mu) & (I >= lo) & (I <= hi)
+        if p.get("I_floor") is not None:
+            ok &= I > np.asarray(p["I_floor"], float)
+        d = mu[ok] - loc.mu(I[ok]) if ok.any() else np.array([])
+        pooled.append(d)
+        rows.append({"R": float(p["R"]), "n_points": int(ok.sum()),
+                     "rms": float(np.sqrt(np.mean(d ** 2))) if d.size else None,
+                     "mean": float(np.mean(d)) if d.size else None})
+    d = np.concatenate(pooled) if pooled else np.array([])
+    rms = float(np.sqrt(np.mean(d ** 2))) if d.size else None
+    return {"rms": rms, "rms_over_mu_s": None if rms is None or not loc.mu_s > 0 else rms / loc.mu_s,
+            "mu_s": float(loc.mu_s), "n_points": int(d.size), "per_geometry": rows}
+
+
+def A_against_transient(loc, runs, cal, seed):
+    """A from windows of ``cal["transient_window"]`` wall travel starting at each travel of
+    ``cal["transients"]``, cut from the blocks every annular run recorded
+    (:func:`ngf.measure.blocks.window_of`): the runs are deterministic, so such a window is
+    what a run with that transient would have averaged.  With loose starts the window at
+    T = 100 of length 200 is the paper's protocol.  A window the records of all runs do not
+    cover is left out.  Each window is fitted with its own blocks (``batches`` is not applied:
+    a short window has few).  Returns one dict per window: ``T`` (its start), ``A``,
+    ``interval``, ``rms_log_I``, ``steady`` (each run's stationarity test of that window)."""
+    from ngf.calibrate import fit_A
+    from ngf.errors import ParameterError
+    from ngf.measure.blocks import all_blocks, block_start_travel, window_of
+
+    out = []
+    for T in cal.get("transients", []):
+        wins = []
+        for ds in runs:
+            starts = block_start_travel(all_blocks(ds))
+            length = float(ds.attrs["cell_travel_average"]) / int(ds.attrs["cell_n_blocks"])
+            k = int(np.argmin(np.abs(starts - T)))
+            n = max(1, int(round(cal["transient_window"] / length)))
+            if abs(starts[k] - T) > 0.5 * length or k + n > starts.size:
+                wins = None
+                break
+            wins.append(window_of(ds, k, n))
+        if not wins:
+            continue
+        seeds = np.random.SeedSequence(seed).spawn(len(wins))
+        profs = [annular_profile(w, cal["stress"], AVERAGES[cal["average"]][1], n_boot=cal["n_boot"], seed=sd)[0]
+                 for w, sd in zip(wins, seeds)]
+        try:
+            res = fit_A(loc, profs, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
+                        n_boot=cal["n_boot"], seed=seed)
+        except ParameterError as exc:
+            out.append({"T": float(T), "A": None, "message": str(exc)})
+            continue
+        out.append({"T": float(block_start_travel(wins[0])[0]), "window": float(cal["transient_window"]),
+                    "A": res.A, "interval": list(res.interval), "rms_log_I": res.rms_log_I,
+                    "steady": [bool(run_stationarity(w)["steady"]) for w in wins]})
+    return out
 
 
 def _paper(mu_surf):
@@ -171,7 +259,7 @@ def analyse(campaign, folder):
                 planar.append((planar_point(ds, cal["stress"], avg_planar), ds))
             else:
                 prof, summ, pr = annular_profile(ds, cal["stress"], avg_annular, n_boot=cal["n_boot"],
-                                                 seed=next(seeds))
+                                                 seed=next(seeds), batches=cal["batches"])
                 annular.append((summ, ds))
                 profiles.append(prof)
                 radial.append(pr)
@@ -207,6 +295,10 @@ def analyse(campaign, folder):
                             "summary": verdict["summary"]}
                 if not np.isfinite(A.A):
                     A = None
+        if loc is not None and profiles:
+            res["spread"] = spread_about_local(loc, profiles, tuple(cal["I_range"]))
+            res["A_vs_transient"] = A_against_transient(loc, [ds for _, ds in annular], cal,
+                                                        campaign.campaign["seed"])
         res["planar_steady"] = all(p["steady"] for p in res["planar"])
         res["paper"] = _paper(mat["mu_surf"])
         results.append(_clean(res))

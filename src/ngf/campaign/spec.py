@@ -12,7 +12,10 @@ A campaign is a TOML file and the same thing as a :class:`Campaign` object::
                           contact stress; "total": contact + kinetic), average ("area":
                           the continuum stress in both cells; "grains": per unit grain
                           area, σ/φ, in both; "paper": grains in the planar cell, area in
-                          the annulus, the conventions the paper's Table 2 and Eq. 9 imply)
+                          the annulus, the conventions the paper's Table 2 and Eq. 9 imply),
+                          transients, transient_window (A from the windows of that length
+                          starting at each of these wall travels, cut from the runs' records),
+                          batches (0: the annuli's blocks; k: merged into k batches first)
 
 Every key is checked: an unknown key, a wrong type or an out-of-range value
 raises :class:`ngf.errors.ParameterError` naming the key and what is allowed.
@@ -28,7 +31,7 @@ from pathlib import Path
 
 from ngf.errors import ParameterError
 
-PRESETS = ("quick", "paper")
+PRESETS = ("quick", "study", "paper")
 #: the shortest inner-wall arc of Table 1's sectors [d] (R = 25 and 50: 2π·25/4 = 39.3)
 MIN_TABLE1_ARC = 2 * math.pi * 25.0 / 4
 
@@ -48,16 +51,17 @@ ANNULAR_KEYS = {"R": (float, None), "sector": (float, None), "V": (float, 2.5), 
                 "travel_max": (float, 3000.0), "start": (str, "loose")}
 CALIBRATION_KEYS = {"I_range": ("floats", [5e-4, 5e-2]), "bc": (str, "dirichlet"), "n_boot": (int, 200),
                     "A_bounds": ("floats", [0.05, 5.0]), "stress": (str, "contact"),
-                    "average": (str, "area")}
+                    "average": (str, "area"), "transients": ("floats0", []),
+                    "transient_window": (float, 200.0), "batches": (int, 0)}
 SECTIONS = {"campaign": CAMPAIGN_KEYS, "material": MATERIAL_KEYS, "planar": PLANAR_KEYS,
             "annular": ANNULAR_KEYS, "calibration": CALIBRATION_KEYS}
 
 
 def _coerce(where, key, value, kind):
     name = f"{where}.{key}"
-    if kind == "floats":
-        if not isinstance(value, list) or not value:
-            raise ParameterError(f"{name} = {value!r}: expected a non-empty list of numbers")
+    if kind in ("floats", "floats0"):
+        if not isinstance(value, list) or (kind == "floats" and not value):
+            raise ParameterError(f"{name} = {value!r}: expected a {'non-empty ' * (kind == 'floats')}list of numbers")
         return [_coerce(where, f"{key}[{i}]", v, float) for i, v in enumerate(value)]
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -150,6 +154,14 @@ class Campaign:
         text = resources.files("ngf.campaign").joinpath("presets", f"{name}.toml").read_text()
         return cls.from_toml(text, source=f"preset {name!r}")
 
+    def only(self, material):
+        """This campaign for one of its materials: its runs are the full campaign's runs of
+        that material (the same specifications, the same cache files)."""
+        if material not in self.materials:
+            raise ParameterError(f"material = {material!r}: not one of the campaign's materials")
+        return Campaign(copy.deepcopy(self.campaign), [copy.deepcopy(material)], copy.deepcopy(self.planar),
+                        copy.deepcopy(self.annular), copy.deepcopy(self.calibration))
+
     def to_dict(self):
         return {"campaign": self.campaign, "material": self.materials, "planar": self.planar,
                 "annular": self.annular, "calibration": self.calibration}
@@ -186,6 +198,10 @@ class Campaign:
         check_choice("calibration.stress", self.calibration["stress"], STRESS)
         check_choice("calibration.average", self.calibration["average"], tuple(AVERAGES))
         check_number("calibration.n_boot", self.calibration["n_boot"], 0, 100000, integer=True)
+        check_number("calibration.batches", self.calibration["batches"], 0, 100000, integer=True)
+        check_number("calibration.transient_window", self.calibration["transient_window"], 0.0, 1e6, lo_open=True)
+        for i, T in enumerate(self.calibration["transients"]):
+            check_number(f"calibration.transients[{i}]", T, 0.0, 1e6)
         if len(self.planar["V"]) < 4:
             raise ParameterError(f"planar.V = {self.planar['V']!r}: the local fit (Eq. 5, 4 parameters) needs at least 4 velocities")
 

@@ -9,23 +9,28 @@ from ngf.errors import ParameterError, check_number
 
 def register(sub):
     p = sub.add_parser("reproduce", help="run a campaign (default: the quick preset) and write its report")
-    p.add_argument("--preset", default=None, help="quick (default) | paper")
+    p.add_argument("--preset", default=None, help="quick (default) | study (Table 2 on one workstation) | paper (the full study, for a cluster)")
     p.add_argument("--campaign", default=None, help="a campaign TOML file instead of a preset")
     p.add_argument("--out", default=None, help="output folder (default: ngf-<campaign name>)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", default=None,
                    help="a Dask scheduler address (tcp://host:8786), or local:N for a local Dask cluster")
+    p.add_argument("--results", default=None,
+                   help="a folder of result folders (one per material): run material by material, write each "
+                        "material's small result folder there as soon as it is done, skip materials whose "
+                        "result folder is current, and write the merged report there")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=reproduce)
 
-    r = sub.add_parser("report", help="rebuild a campaign's report from its cached runs (no simulation)")
-    r.add_argument("folder", help="the output folder of `ngf reproduce`")
+    r = sub.add_parser("report", help="rebuild a report without simulating: from a campaign's cached runs, "
+                                      "or by merging the result folders (*/result.json) under a folder")
+    r.add_argument("folder", help="the output folder of `ngf reproduce`, or a folder of result folders")
     r.set_defaults(func=report)
 
     c = sub.add_parser("campaign", help="campaign presets")
     cs = c.add_subparsers(dest="action", metavar="ACTION", parser_class=type(c))
     show = cs.add_parser("show", help="print a preset as TOML (copy it, edit it, pass it with --campaign)")
-    show.add_argument("preset", help="quick | paper")
+    show.add_argument("preset", help="quick | study | paper")
     show.set_defaults(func=show_preset)
     st = cs.add_parser("status", help="what a campaign folder holds: runs done, running (with progress), missing")
     st.add_argument("folder", help="the output folder of `ngf reproduce`")
@@ -60,22 +65,29 @@ def reproduce(args):
 
         check_scheduler(args.scheduler)
     out = _out_folder(args.out or f"ngf-{camp.campaign['name']}")
+    res_dir = None if args.results is None else _out_folder(args.results)
     for w in camp.warnings():
         print(f"ngf: warning: {w}", file=sys.stderr)
-    results, files = run(camp, out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet)
-    print((out / "table2.md").read_text(), end="")
-    print(f"report: {out / 'report.html'}")
+    results, files = run(camp, out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
+                         results=res_dir)
+    where = res_dir or out
+    print((where / "table2.md").read_text(), end="")
+    print(f"report: {where / 'report.html'}")
 
 
 def report(args):
     from ngf.campaign import Campaign
     from ngf.campaign import report as build
 
+    from ngf.report.results import FILE
+
     folder = Path(args.folder)
-    if not (folder / "campaign.toml").is_file():
-        raise ParameterError(f"folder = {args.folder!r}: holds no campaign.toml (not an `ngf reproduce` output folder)")
-    camp = Campaign.load(folder / "campaign.toml")
-    build(camp, folder)
+    if (folder / "campaign.toml").is_file() and not (folder / FILE).is_file():
+        build(Campaign.load(folder / "campaign.toml"), folder)
+    else:
+        from ngf.report.results import merged_report
+
+        merged_report(folder)          # ParameterError if there are no result folders either
     print((folder / "table2.md").read_text(), end="")
     print(f"report: {folder / 'report.html'}")
 

@@ -9,56 +9,85 @@ from pathlib import Path
 from ngf import __version__
 from ngf.io import write_text
 from ngf.report import figures
-from ngf.report.tables import table2_rows, to_csv, to_markdown
+from ngf.report.tables import extra_tables, table2_rows, to_csv, to_markdown
 
 
 def _tag(mu_surf):
     return f"{mu_surf:g}".replace(".", "p")
 
 
-def write_report(campaign, folder, results, extras):
-    """Write every output file of the campaign into ``folder``; return their paths."""
+def campaign_meta(campaign):
+    """What a report says about the campaign it comes from (see :func:`write_report`)."""
+    return {"name": campaign.campaign["name"], "calibration": campaign.calibration,
+            "warnings": campaign.warnings(), "n_runs": len(campaign.runs()), "versions": [__version__],
+            "campaigns": campaign.to_toml(), "campaign": campaign.to_dict()}
+
+
+def write_report(meta, folder, results, data, snapshots=()):
+    """Write every output file of a report into ``folder``; return their paths.
+
+    ``meta``: :func:`campaign_meta` of a campaign, or what
+    :func:`ngf.report.results.merged_report` gathers from result folders; ``data``: each
+    material's figure arrays (:func:`ngf.report.results.as_arrays`); ``snapshots``: (title,
+    run Dataset) pairs whose final state is drawn (a campaign's report only: result folders
+    keep no configuration)."""
     folder = Path(folder)
     figdir = folder / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
     rows = table2_rows(results)
+    tables = to_markdown(rows).rstrip("\n") + "\n\n" + extra_tables(results)
     out = {"table2.csv": write_text(folder / "table2.csv", to_csv(rows)),
-           "table2.md": write_text(folder / "table2.md", to_markdown(rows).rstrip("\n") + "\n\n"
-                                   + stress_note(campaign.calibration) + "\n\n"
-                                   + verdict_lines(campaign, results) + "\n"),
+           "table2.md": write_text(folder / "table2.md", tables.rstrip("\n") + "\n\n"
+                                   + stress_note(meta["calibration"]) + "\n\n"
+                                   + verdict_lines(meta, results) + "\n"),
            "results.json": write_text(folder / "results.json", json.dumps(
-               {"ngf_version": __version__, "campaign": campaign.to_dict(), "materials": results},
-               indent=2, allow_nan=False) + "\n")}
+               {"ngf_version": __version__, "made_with": meta["versions"],
+                **({"campaign": meta["campaign"]} if "campaign" in meta else {}),
+                "materials": results}, indent=2, allow_nan=False) + "\n")}
     figs = []
     p = figdir / "fig3_4_planar_mu_I.png"
-    figures.planar_mu_I(results, extras, p)
+    figures.planar_mu_I(results, p)
     figs.append(("Figs. 3–4: planar μ(I) with the Eq. 5 fit", p))
-    for res, ex in zip(results, extras):
+    for res, dat in zip(results, data):
         t = _tag(res["mu_surf"])
         p = figdir / f"fig5_mu_I_musurf{t}.png"
-        figures.ngf_vs_dem(res, ex, p)
+        figures.ngf_vs_dem(res, dat, p)
         figs.append((f"Fig. 5: NGF against DEM, μ_surf = {res['mu_surf']:g}", p))
         p = figdir / f"velocity_musurf{t}.png"
-        figures.velocity_profiles(res, ex, p)
+        figures.velocity_profiles(res, dat, p)
         figs.append((f"Velocity profiles, μ_surf = {res['mu_surf']:g}", p))
     p = figdir / "fig6_A_mu_s.png"
     figures.summary_vs_mu_surf(results, p)
     figs.append(("Fig. 6: A and μ_s against μ_surf", p))
-    if extras:
-        ex = extras[0]
-        snaps = [(f"planar V = {pt['V']:g}", ds) for pt, ds in ex["planar"][-1:]]
-        snaps += [(f"annular R = {s['R']:g}", ds) for s, ds in ex["annular"]]
-        for title, ds in snaps:
-            p = figdir / ("snapshot_" + title.replace(" = ", "").replace(" ", "_").replace(".", "p") + ".png")
-            figures.snapshot(ds, p, title=f"{title}, μ_surf = {results[0]['mu_surf']:g} (final state)")
-            figs.append((f"Snapshot: {title}", p))
+    if len(results) > 1 and any(r.get("spread") for r in results):
+        p = figdir / "spread_vs_mu_surf.png"
+        figures.spread_vs_mu_surf(results, p)
+        figs.append(("The annuli's spread about the local law against μ_surf", p))
+    if any(r.get("A_vs_transient") for r in results):
+        p = figdir / "A_vs_transient.png"
+        figures.A_vs_transient(results, p)
+        figs.append(("A against the transient (windows cut from the runs' records)", p))
+    for title, ds in snapshots:
+        p = figdir / ("snapshot_" + title.replace(" = ", "").replace(" ", "_").replace(".", "p") + ".png")
+        figures.snapshot(ds, p, title=f"{title}, μ_surf = {results[0]['mu_surf']:g} (final state)")
+        figs.append((f"Snapshot: {title}", p))
     for title, p in figs:
         out[str(p.relative_to(folder))] = p
-    out["report.html"] = write_text(folder / "report.html", _html(campaign, results, rows, figs))
+    out["report.html"] = write_text(folder / "report.html", _html(meta, results, rows, figs))
     return out
 
 
-def verdict_lines(campaign, results):
+def snapshots_of(extras):
+    """The final states a campaign's report draws: the fastest planar run and every annulus
+    of its first material."""
+    if not extras:
+        return []
+    ex = extras[0]
+    snaps = [(f"planar V = {pt['V']:g}", ds) for pt, ds in ex["planar"][-1:]]
+    return snaps + [(f"annular R = {s['R']:g}", ds) for s, ds in ex["annular"]]
+
+
+def verdict_lines(meta, results):
     """The verdict on each material's A in words, the runs that are not steady, and the
     campaign's warnings (Markdown list)."""
     lines = []
@@ -74,7 +103,7 @@ def verdict_lines(campaign, results):
             if not p.get("steady", True):
                 lines.append(f"  - planar V = {p['V']:g} not steady after a wall travel of "
                              f"{p['window_start_travel']:.0f}: drifting {', '.join(p['drifting'])}")
-    for w in campaign.warnings():
+    for w in meta["warnings"]:
         lines.append(f"- warning: {w}")
     return "\n".join(lines)
 
@@ -145,17 +174,16 @@ def _material_html(res):
     return out
 
 
-def _html(campaign, results, rows, figs):
-    from ngf.report.tables import to_markdown  # noqa: F401
-
+def _html(meta, results, rows, figs):
     esc = html.escape
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>ngf report: {esc(campaign.campaign['name'])}</title>",
+    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>ngf report: {esc(meta['name'])}</title>",
              "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
              "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}"
              "img{max-width:100%;border:1px solid #ddd;margin:6px 0}</style></head><body>",
-             f"<h1>ngf campaign “{esc(campaign.campaign['name'])}”</h1>",
-             f"<p>ngf {esc(__version__)} · units d = m = P_w = 1 · {len(campaign.runs())} DEM runs.</p>",
-             f"<p>{esc(stress_note(campaign.calibration))}</p>",
+             f"<h1>ngf campaign “{esc(meta['name'])}”</h1>",
+             f"<p>ngf {esc(__version__)} (runs made with {esc(', '.join(meta['versions']))}) · units d = m = P_w = 1 · "
+             f"{meta['n_runs']} DEM runs.</p>",
+             f"<p>{esc(stress_note(meta['calibration']))}</p>",
              "<h2>Table 2: ours beside the paper's</h2><table><tr>"]
     cols = ["mu_surf", "A", "A_low", "A_high", "paper_A", "A_rms_log_I", "A_verdict", "mu_s", "mu_s_err",
             "paper_mu_s", "mu0", "paper_mu0", "b", "paper_b", "C", "paper_C"]
@@ -163,7 +191,7 @@ def _html(campaign, results, rows, figs):
     for r in rows:
         parts.append("<tr>" + "".join(f"<td>{'–' if r[c] is None else (f'{r[c]:.4g}' if isinstance(r[c], float) else esc(str(r[c])))}</td>" for c in cols) + "</tr>")
     parts.append("</table>")
-    for w in campaign.warnings():
+    for w in meta["warnings"]:
         parts.append(f"<p><b>Warning:</b> {esc(w)}</p>")
     for res in results:
         parts.extend(_material_html(res))
@@ -171,5 +199,5 @@ def _html(campaign, results, rows, figs):
     for title, p in figs:
         b64 = base64.b64encode(Path(p).read_bytes()).decode()
         parts.append(f"<h3>{esc(title)}</h3><img alt='{esc(title)}' src='data:image/png;base64,{b64}'>")
-    parts.append("<h2>Campaign</h2><pre>" + esc(campaign.to_toml()) + "</pre></body></html>")
+    parts.append("<h2>Campaign</h2><pre>" + esc(meta["campaigns"]) + "</pre></body></html>")
     return "\n".join(parts)

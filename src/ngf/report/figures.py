@@ -35,13 +35,15 @@ def _ngf(prof, loc, A):
     return sol if sol.success else None
 
 
-def planar_mu_I(results, extras, path):
+def planar_mu_I(results, path):
     """Figs. 3/4: planar μ–I points with the Eq. 5 fit, linear and semilog axes."""
+    from ngf.campaign.analysis import local_law
     from ngf.published import local_rheology
 
     plt = _plt()
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
-    for k, (res, ex) in enumerate(zip(results, extras)):
+    for k, res in enumerate(results):
+        loc = local_law(res.get("local"))
         c = f"C{k % 10}"
         pts = res["planar"]
         I = np.array([p["I"] for p in pts], float)
@@ -51,8 +53,8 @@ def planar_mu_I(results, extras, path):
         Ig = np.logspace(-4, 0, 300)
         for ax in axs:
             ax.errorbar(I, mu, xerr=Ie, yerr=me, fmt="o", ms=4, color=c, label=f"μ_surf = {res['mu_surf']:g}")
-            if ex["local"] is not None:
-                ax.plot(Ig, ex["local"].mu(Ig), "-", color=c, lw=1)
+            if loc is not None:
+                ax.plot(Ig, loc.mu(Ig), "-", color=c, lw=1)
             if res.get("paper"):
                 ax.plot(Ig, local_rheology(res["mu_surf"]).mu(Ig), ":", color=c, lw=1)
     top = max([0.6] + [p["mu"] + 0.05 for r in results for p in r["planar"] if p["mu"] is not None])
@@ -71,28 +73,29 @@ def planar_mu_I(results, extras, path):
     _save(fig, path)
 
 
-def ngf_vs_dem(res, ex, path, I_range=(5e-4, 5e-2)):
+def ngf_vs_dem(res, data, path, I_range=(5e-4, 5e-2)):
     """Fig. 5: NGF μ–I curves of the annuli with the calibrated A against the DEM points,
     and below it the residuals ln I_DEM − ln I_NGF of the fitted points against μ.
 
     DEM points the fit used are filled; points below their noise floor (not fitted: the
-    creep there is not resolved) are open; the calibration window of I is shaded.
+    creep there is not resolved) are open; the calibration window of I is shaded.  ``data``:
+    :func:`ngf.report.results.as_arrays` of the material's figure data.
     """
+    from ngf.campaign.analysis import local_law
+
     plt = _plt()
     fig, (ax, axr) = plt.subplots(2, 1, figsize=(6.4, 7.0), gridspec_kw={"height_ratios": [3, 1.4]})
     Ig = np.logspace(-6, 0, 300)
-    loc = ex["local"]
+    loc = local_law(res.get("local"))
     pts = res["planar"]
     ax.plot([p["I"] for p in pts], [p["mu"] for p in pts], "ks", ms=5, label="planar DEM")
     if loc is not None:
         ax.plot(Ig, loc.mu(Ig), "k-", lw=1, label="local fit (Eq. 5)")
     A = res["A"].get("A")
-    cal = ex.get("A")
-    per = {p["R"]: p for p in getattr(cal, "per_profile", [])} if cal is not None else {}
-    for k, (prof, summ) in enumerate(zip(ex["profiles"], res["annular"])):
+    per = {p["R"]: p for p in data["residuals"]}
+    for k, (prof, summ) in enumerate(zip(data["profiles"], res["annular"])):
         c = f"C{k + 1}"
-        floor = prof.get("I_floor")
-        ok = np.ones(prof["I"].shape, bool) if floor is None else ~(prof["I"] <= floor)
+        ok = ~(prof["I"] <= prof["I_floor"])
         ax.plot(prof["I"][ok], prof["mu"][ok], ".", ms=3, color=c, label=f"annulus R = {summ['R']:g}")
         ax.plot(prof["I"][~ok], prof["mu"][~ok], "o", ms=2.5, mfc="none", mew=0.5, color=c)
         sol = _ngf(prof, loc, A)
@@ -161,24 +164,23 @@ def summary_vs_mu_surf(results, path):
     _save(fig, path)
 
 
-def velocity_profiles(res, ex, path):
-    """Velocity profiles: planar v_x(y)/V and annular v_θ(r) (DEM and NGF)."""
+def velocity_profiles(res, data, path):
+    """Velocity profiles: planar v_x(y)/V and annular v_θ(r) (DEM and NGF); ``data`` as
+    for :func:`ngf_vs_dem`."""
+    from ngf.campaign.analysis import local_law
+
     plt = _plt()
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
-    for k, (pt, ds) in enumerate(ex["planar"]):
-        y = ds["y"].values
-        with np.errstate(invalid="ignore"):
-            vb = ds["v_x"].values
-            cnt = np.isfinite(vb).sum(axis=0)
-            v = np.where(cnt > 0, np.nansum(vb, axis=0) / np.maximum(cnt, 1), np.nan)
+    for k, pt in enumerate(data["planar"]):
+        y, v = pt["y"], pt["v_x"]
         ok = np.isfinite(v)
         axs[0].plot(y[ok], v[ok] / pt["V"], "-", lw=1, color=f"C{k % 10}", label=f"V = {pt['V']:g}")
     axs[0].set_xlabel("y [d]")
     axs[0].set_ylabel("v_x / V")
     axs[0].set_title("planar")
     axs[0].legend(fontsize=7)
-    loc, A = ex["local"], res["A"].get("A")
-    for k, (prof, pr) in enumerate(zip(ex["profiles"], ex["radial"])):
+    loc, A = local_law(res.get("local")), res["A"].get("A")
+    for k, (prof, pr) in enumerate(zip(data["profiles"], data["radial"])):
         c = f"C{k + 1}"
         axs[1].plot(pr["r"] - prof["R"], pr["v_theta"], "-", color=c, lw=1, label=f"DEM R = {prof['R']:g}")
         sol = _ngf(prof, loc, A)
@@ -221,5 +223,60 @@ def snapshot(ds, path, title=""):
     ax.set_title(title, fontsize=9)
     fig.colorbar(col, ax=ax, label="speed", shrink=0.7)
     del span
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def spread_vs_mu_surf(results, path):
+    """The paper's third finding: the spread of the annuli's μ–I points about the local law
+    (rms of μ_DEM − μ_loc(I_DEM) over the calibration points), absolute and over μ_s."""
+    plt = _plt()
+    fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
+    rows = [(r["mu_surf"], r["spread"]) for r in results if r.get("spread") and r["spread"].get("rms") is not None]
+    ms = np.array([m for m, _ in rows])
+    for ax, key, label in ((axs[0], "rms", r"rms $\Delta\mu$"), (axs[1], "rms_over_mu_s", r"rms $\Delta\mu / \mu_s$")):
+        ax.plot(ms, [sp[key] if sp[key] is not None else np.nan for _, sp in rows], "o-", color="C3", label="all annuli")
+        for k, R in enumerate(sorted({g["R"] for _, sp in rows for g in sp["per_geometry"]})):
+            y = []
+            for _, sp in rows:
+                g = next((g for g in sp["per_geometry"] if g["R"] == R), None)
+                v = None if g is None or g["rms"] is None else g["rms"] / (1.0 if key == "rms" else sp["mu_s"])
+                y.append(np.nan if v is None else v)
+            ax.plot(ms, y, ".:", color=f"C{k}", label=f"R = {R:g}")
+        ax.set_xlabel(r"$\mu_{surf}$")
+        ax.set_ylabel(label)
+        ax.set_ylim(bottom=0)
+    axs[0].legend(fontsize=8)
+    axs[0].set_title("spread of the annuli about the local law", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def A_vs_transient(results, path):
+    """A from windows cut from the annuli's records against the travel at which the window
+    starts, one line per μ_surf, with the window of the run itself (the calibrated A)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for k, res in enumerate(results):
+        rows = [w for w in res.get("A_vs_transient") or [] if w.get("A") is not None]
+        if not rows:
+            continue
+        c = f"C{k % 10}"
+        T = np.array([w["T"] for w in rows])
+        A = np.array([w["A"] for w in rows])
+        lo = np.array([np.nan if w["interval"][0] is None else w["interval"][0] for w in rows])
+        hi = np.array([np.nan if w["interval"][1] is None else w["interval"][1] for w in rows])
+        ax.errorbar(T, A, yerr=[np.clip(A - lo, 0, None), np.clip(hi - A, 0, None)], fmt="o-", ms=4, capsize=2,
+                    color=c, lw=0.8, label=f"$\\mu_{{surf}}$ = {res['mu_surf']:g}")
+        a = res.get("A") or {}
+        if a.get("A"):
+            start = max((r.get("window_start_travel") or 0.0) for r in res.get("annular", []))
+            ax.plot([start], [a["A"]], "s", color=c, ms=7, mfc="none")
+    ax.plot([], [], "s", color="0.4", mfc="none", label="the run's window (calibrated A)")
+    ax.axvline(100, color="0.6", ls=":", lw=1)
+    ax.set_xlabel("wall travel at the start of the window [d]")
+    ax.set_ylabel("A")
+    ax.set_yscale("log")
+    ax.legend(fontsize=7)
     fig.tight_layout()
     _save(fig, path)

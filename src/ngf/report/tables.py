@@ -5,6 +5,9 @@ import csv
 import io
 
 PARAMS = ("A", "mu_s", "mu0", "b", "C")
+#: agreement with the paper's Table 2: |ours − paper| at most this (A also agrees when the
+#: paper's value lies inside our interval)
+AGREE = {"mu_s": 0.01, "mu0": 0.01, "b": 0.15, "A": 0.15}
 
 
 def table2_rows(results):
@@ -26,6 +29,20 @@ def table2_rows(results):
             row["paper_" + k] = paper.get(k)
             ours = row[k]
             row["diff_" + k] = (ours - paper[k]) if (ours is not None and k in paper) else None
+        for k, tol in AGREE.items():
+            d = row["diff_" + k]
+            ok = None if d is None else abs(d) <= tol
+            if k == "A" and ok is False and interval[0] is not None:
+                ok = interval[0] <= paper["A"] <= interval[1]
+            row["agree_" + k] = ok
+        sp = res.get("spread") or {}
+        row["spread_rms"] = sp.get("rms")
+        row["spread_over_mu_s"] = sp.get("rms_over_mu_s")
+        first = (res.get("A_vs_transient") or [{}])[0]
+        row["A_first_window_T"] = first.get("T")
+        row["A_first_window"] = first.get("A")
+        runs = res.get("planar", []) + res.get("annular", [])
+        row["longest_transient"] = max((r.get("window_start_travel") or 0.0 for r in runs), default=None)
         rows.append(row)
     return rows
 
@@ -58,3 +75,54 @@ def to_markdown(rows):
                      f"{pm('mu_s')} | {_f(r['paper_mu_s'])} | {_f(r['diff_mu_s'])} | {pm('mu0')} | {_f(r['paper_mu0'])} | "
                      f"{pm('b', 2)} | {_f(r['paper_b'], 2)} | {pm('C')} | {_f(r['paper_C'])} |")
     return "\n".join(lines) + "\n"
+
+
+def _yes(v):
+    return "–" if v is None else ("yes" if v else "**no**")
+
+
+def extra_tables(results):
+    """Markdown: agreement with the paper row by row, the transient each run needed, A against
+    the transient, and the spread of the annuli about the local law."""
+    rows = table2_rows(results)
+    out = ["Agreement with the paper's Table 2 (|Δμ_s| ≤ 0.01, |Δμ_0| ≤ 0.01, |Δb| ≤ 0.15, "
+           "|ΔA| ≤ 0.15 or the paper's A inside our interval):", "",
+           "| μ_surf | μ_s | μ_0 | b | A |", "|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['mu_surf']:g} | {_yes(r['agree_mu_s'])} | {_yes(r['agree_mu0'])} | {_yes(r['agree_b'])} | "
+                   f"{_yes(r['agree_A'])} |")
+    out += ["", "Transients: the wall travel at which each run's window began (extended while its "
+            "stationarity test failed), and whether the window passed the test:", "",
+            "| μ_surf | run | window from travel | extensions | steady |", "|---|---|---|---|---|"]
+    for res in results:
+        for p in res.get("planar", []):
+            out.append(f"| {res['mu_surf']:g} | planar V = {p['V']:g} | {p.get('window_start_travel', float('nan')):.0f} | "
+                       f"{p.get('transient_extensions', 0)} | {_yes(p.get('steady'))} |")
+        for a in res.get("annular", []):
+            out.append(f"| {res['mu_surf']:g} | annulus R = {a['R']:g} | {a.get('window_start_travel', float('nan')):.0f} | "
+                       f"{a.get('transient_extensions', 0)} | {_yes(a.get('steady'))} |")
+    if any(res.get("A_vs_transient") for res in results):
+        out += ["", "A against the transient (windows cut from the annuli's records; with loose starts "
+                "the first, from a travel of 100 for 200, is the paper's protocol):", "",
+                "| μ_surf | window from travel | length | A | interval | rms ln I | steady (each annulus) |",
+                "|---|---|---|---|---|---|---|"]
+        for res in results:
+            for w in res.get("A_vs_transient") or []:
+                if w.get("A") is None:
+                    out.append(f"| {res['mu_surf']:g} | {w['T']:.0f} | – | – | {w.get('message', '')} | – | – |")
+                    continue
+                lo, hi = w["interval"]
+                iv = "–" if lo is None else f"[{lo:.2f}, {hi:.2f}]"
+                out.append(f"| {res['mu_surf']:g} | {w['T']:.0f} | {w['window']:.0f} | {w['A']:.2f} | {iv} | "
+                           f"{_f(w['rms_log_I'], 2)} | {', '.join(_yes(v) for v in w['steady'])} |")
+    if any(res.get("spread") for res in results):
+        out += ["", "Spread of the annuli about the local law: rms of μ_DEM − μ_loc(I_DEM) over the points "
+                "the calibration uses (I in its window, above the noise floor), pooled and per annulus:", "",
+                "| μ_surf | rms Δμ | rms Δμ / μ_s | points | per annulus: R (rms, mean) |", "|---|---|---|---|---|"]
+        for res in results:
+            sp = res.get("spread")
+            if not sp:
+                continue
+            per = "; ".join(f"{g['R']:g} ({_f(g['rms'])}, {_f(g['mean'])})" for g in sp["per_geometry"])
+            out.append(f"| {res['mu_surf']:g} | {_f(sp['rms'])} | {_f(sp['rms_over_mu_s'], 2)} | {sp['n_points']} | {per} |")
+    return "\n".join(out) + "\n"
