@@ -169,9 +169,15 @@ def test_fit_commands_on_run_files(done, tiny, tmp_path, capsys):
     d = json.loads(local.read_text())
     assert {"mu_s", "mu0", "b", "C", "stderr", "points"} <= set(d) and len(d["points"]) == 4
     capsys.readouterr()
-    cli(["fit", "A", "--local", str(local), *annular, "--n-boot", "5"])
+    cli(["fit", "A", "--local", str(local), *annular, "--n-boot", "5", "--json"])
     out = json.loads(capsys.readouterr().out)
-    assert {"A", "interval", "objective", "status", "n_points"} <= set(out)
+    assert {"A", "interval", "objective", "status", "n_points", "verdict", "per_geometry"} <= set(out)
+    cli(["fit", "A", "--local", str(local), *annular, "--n-boot", "5"])     # a human summary
+    text = capsys.readouterr().out
+    assert text.startswith("A = ") and "R = 10: " in text and len(text.splitlines()) <= 3
+    cli(["fit", "local", *planar])
+    text = capsys.readouterr().out
+    assert text.startswith("local law") and text.count("V = ") == 4
     # wrong kinds and non-NetCDF files: one line, exit 2
     assert cli(["fit", "local", *annular]) == 2
     bad = tmp_path / "bad.nc"

@@ -83,7 +83,7 @@ def test_sigterm_writes_a_checkpoint_and_resume_finishes(tmp_path):
     proc.send_signal(signal.SIGTERM)
     _, rest = proc.communicate(timeout=120)
     err = (seen + rest).decode(errors="replace")
-    assert proc.returncode == 130 and "interrupted" in err, (proc.returncode, err)
+    assert proc.returncode == 130 and "interrupted" in err and "--resume" in err, (proc.returncode, err)
     assert ckpt.exists() and not out.exists()
     assert main(longer + ["--out", str(out), "--resume"]) == 0
     same_data(ref, out)

@@ -1,4 +1,4 @@
-"""The ``ngf`` command.
+"""ngf: granular flow from grains to the nonlocal fluidity model (DEM, coarse-graining, μ(I), NGF, A).
 
 Each sub-command lives in a module of :mod:`ngf.commands` that defines
 ``register(subparsers)``; the module list below is the whole table of commands.
@@ -26,9 +26,37 @@ COMMAND_MODULES = [
 ]
 
 
+class _HelpFormatter(argparse.HelpFormatter):
+    """Every help line says its default (unless it already does, or there is none)."""
+
+    def _get_help_string(self, action):
+        h = action.help or ""
+        if ("default" in h or action.default in (None, False, argparse.SUPPRESS)
+                or not action.option_strings or isinstance(action.default, bool)):
+            return h
+        d = action.default
+        d = " ".join(f"{x:g}" if isinstance(x, float) else str(x) for x in d) if isinstance(d, (list, tuple)) else (
+            f"{d:g}" if isinstance(d, float) else str(d))
+        return f"{h} (default {d})"
+
+
 class _Parser(argparse.ArgumentParser):
+    """One line and exit 2 on a syntax error; no abbreviated options (``--mu`` is not taken
+    for ``--mu-surf``); defaults in every help line."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message):  # one line, exit 2 (argparse's default also prints usage)
         self.exit(2, f"ngf: error: {message}\n")
+
+
+#: what to do after an interrupt, per command
+RESUME = {"dem": "the same command with --resume continues the run from its checkpoint",
+          "reproduce": "the same command resumes the campaign (finished runs are cached, the others "
+                       "continue from their checkpoints)"}
 
 
 def build_parser():
@@ -58,7 +86,8 @@ def main(argv=None):
         print(f"ngf: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("ngf: interrupted", file=sys.stderr)
+        how = RESUME.get(args.command)
+        print("ngf: interrupted" + (f"; {how}" if how else ""), file=sys.stderr)
         return 130
     except NumericalError as exc:   # the run became unphysical: say where, write nothing
         print(f"ngf: error: {exc}", file=sys.stderr)

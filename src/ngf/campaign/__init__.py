@@ -74,8 +74,9 @@ def _restore(folder, before):
         folder.rmdir()
 
 
-def report(campaign, folder):
-    """Analyse the cached runs and write table2.csv/.md, results.json, figures, report.html."""
+def report(campaign, folder, out=None):
+    """Analyse the cached runs of ``folder`` and write table2.csv/.md, results.json, figures,
+    report.html into ``out`` (default ``folder``)."""
     from ngf.campaign.analysis import analyse
     from ngf.report import write_report
     from ngf.report.build import campaign_meta, snapshots_of
@@ -83,7 +84,7 @@ def report(campaign, folder):
 
     results, extras = analyse(campaign, folder)
     data = [as_arrays(figure_data(r, e)) for r, e in zip(results, extras)]
-    return results, write_report(campaign_meta(campaign), folder, results, data, snapshots_of(extras))
+    return results, write_report(campaign_meta(campaign), Path(out or folder), results, data, snapshots_of(extras))
 
 
 def reproduce(campaign, folder, workers=None, scheduler=None, progress=True, results=None):

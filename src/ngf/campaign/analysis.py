@@ -45,8 +45,12 @@ def run_stationarity(ds):
 
 
 def _steady_summary(ds):
+    from ngf.measure.stationarity import wall_pressure
+
     t = run_stationarity(ds)
+    w = wall_pressure(ds)
     return {"steady": bool(t["steady"]), "drifting": list(t["failed"]), "method": t["method"],
+            "P_wall": w["P_wall"], "P_wall_err": w["P_wall_err"], "walls_settled": w["settled"],
             "window_start_travel": float(ds.attrs.get("window_start_travel", float("nan"))),
             "transient_extensions": int(ds.attrs.get("transient_extensions", 0))}
 

@@ -3,16 +3,19 @@ from __future__ import annotations
 
 import json
 
+from ngf.commands.common import add_output_flags
+
 
 def register(sub):
     p = sub.add_parser("bench", help="DEM throughput (grain-steps/s) on a dense sheared cell")
     p.add_argument("--cell", default="planar", help="planar | annular (default planar)")
     p.add_argument("--gap", type=float, default=50.0, help="planar: gap [d] (default 50: about 2,500 grains)")
     p.add_argument("--width", type=float, default=50.0, help="planar: width [d] (default 50)")
-    p.add_argument("--R", type=float, default=100.0,
+    p.add_argument("--radius", "--R", dest="R", type=float, default=100.0,
                    help="annular: inner radius, Table 1 (25, 50, 100; default 100: about 21,000 grains)")
-    p.add_argument("--V", type=float, default=None, help="wall velocity (default 0.5 planar, 2.5 annular)")
-    p.add_argument("--mu-surf", type=float, default=0.4)
+    p.add_argument("--wall-speed", "--V", dest="V", type=float, default=None,
+                   help="wall velocity (default 0.5 planar, 2.5 annular)")
+    p.add_argument("--mu-surf", type=float, default=0.4, help="surface friction μ_surf")
     p.add_argument("--steps", type=int, default=None,
                    help="timed steps per repeat (default 10000 planar, 2000 annular)")
     p.add_argument("--repeats", type=int, default=3, help="timed repeats; the median is reported (default 3)")
@@ -21,7 +24,7 @@ def register(sub):
     p.add_argument("--threads", default="1",
                    help="engine threads: a number or 'auto' (default 1; results do not depend on it)")
     p.add_argument("--integrator", action="append", help="verlet and/or gear3 (default both)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_output_flags(p, quiet="print nothing (with --json: the JSON only)")
     p.set_defaults(func=main)
 
 
@@ -43,7 +46,7 @@ def main(args):
                      threads=threads_from(args.threads))
     if args.json:
         print(json.dumps(res))
-    else:
+    elif not args.quiet:
         for k, v in res["grain_steps_per_s"].items():
             print(f"{k:7s} {v:.3g} grain-steps/s  ({res['n_grains']} grains, {res['cell']}, "
                   f"{res['steps']} steps × {res['repeats']}, median; {res['threads']} thread"

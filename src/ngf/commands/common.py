@@ -8,15 +8,17 @@ from ngf.errors import ParameterError
 
 
 def add_material_args(p):
-    g = p.add_argument_group("material (SPEC §2)")
+    g = p.add_argument_group("material")
     g.add_argument("--mu-surf", type=float, default=0.4, help="surface friction μ_surf (default 0.4)")
     g.add_argument("--e", type=float, default=0.1, help="restitution coefficient (default 0.1)")
-    g.add_argument("--damping", default="restitution", help="restitution | paper | rebound")
+    g.add_argument("--damping", default="restitution",
+                   help="normal damping: restitution (per pair, e of the unclamped spring-dashpot) | paper (one "
+                        "constant from the mean mass) | rebound (per pair, e of the clamped law) (default restitution)")
     g.add_argument("--polydispersity", type=float, default=0.2, help="diameters in [1-p, 1+p] (default 0.2)")
 
 
 def add_run_args(p):
-    g = p.add_argument_group("run control (SPEC §5)")
+    g = p.add_argument_group("run control")
     g.add_argument("--travel-steady", type=float, default=100.0, help="wall travel before measuring [d] (default 100)")
     g.add_argument("--travel-average", type=float, default=200.0, help="wall travel of the averaging window [d] (default 200)")
     g.add_argument("--n-snapshots", type=int, default=400, help="snapshots in the window (default 400)")
@@ -34,8 +36,7 @@ def add_run_args(p):
     g.add_argument("--dt-fraction", type=float, default=0.01, help="Δt/τ_c (default 0.01)")
     g.add_argument("--skin", type=float, default=0.3, help="Verlet-list skin [d] (default 0.3)")
     g.add_argument("--out", required=True, help="output NetCDF file")
-    g.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
-    g.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_output_flags(g)
     g.add_argument("--resume", action="store_true",
                    help="continue from the checkpoint OUT.ckpt if there is one (bitwise the same result)")
     g.add_argument("--checkpoint-every", type=float, default=60.0,
@@ -43,6 +44,12 @@ def add_run_args(p):
     g.add_argument("--threads", default="auto",
                    help="engine threads: a number, or 'auto' (default): one below 8,000 grains, "
                         "the idle cores above; the results do not depend on it")
+
+
+def add_output_flags(p, quiet="no progress bar"):
+    """--json and --quiet, the same on every command."""
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
+    p.add_argument("--quiet", action="store_true", help=quiet)
 
 
 def threads_from(value):

@@ -8,20 +8,24 @@ from ngf.commands.common import (add_material_args, add_run_args, check_out, emi
 def register(sub):
     p = sub.add_parser("dem", help="run the DEM in a shear cell")
     cells = p.add_subparsers(dest="cell", metavar="CELL", parser_class=type(p))
-    pl = cells.add_parser("planar", help="planar shear cell (SPEC §4)")
-    pl.add_argument("--V", type=float, default=0.5, help="dimensionless wall velocity (default 0.5)")
+    pl = cells.add_parser("planar", help="planar shear cell: periodic in x, rough walls, the top one at pressure P_w")
+    pl.add_argument("--wall-speed", "--V", dest="V", type=float, default=0.5,
+                    help="speed of the top wall [d sqrt(P_w/m)] (default 0.5)")
     pl.add_argument("--gap", type=float, default=50.0, help="gap between the walls [d] (default 50)")
     pl.add_argument("--width", type=float, default=50.0, help="cell length along the flow [d] (default 50)")
     pl.add_argument("--exclude", type=float, default=5.0, help="distance next to each wall left out of the bulk [d] (default 5)")
     add_material_args(pl)
     add_run_args(pl)
     pl.set_defaults(func=run_planar)
-    an = cells.add_parser("annular", help="annular shear cell (SPEC §4, Table 1)")
-    an.add_argument("--R", type=float, default=25.0, help="inner wall radius [d] (Table 1: 25, 50, 100)")
+    an = cells.add_parser("annular", help="annular shear cell: a periodic sector, rotating inner wall, outer wall at P_w")
+    an.add_argument("--radius", "--R", dest="R", type=float, default=25.0,
+                    help="inner wall radius [d] (the paper's Table 1: 25, 50, 100; default 25)")
     an.add_argument("--sector", type=float, default=None,
                     help="sector Θ/2π (default: Table 1's for R = 25, 50, 100)")
-    an.add_argument("--V", type=float, default=2.5, help="tangential speed of the inner wall (default 2.5)")
-    an.add_argument("--Ro-factor", type=float, default=3.0, help="initial R_o / R (default 3)")
+    an.add_argument("--wall-speed", "--V", dest="V", type=float, default=2.5,
+                    help="tangential speed of the inner wall [d sqrt(P_w/m)] (default 2.5)")
+    an.add_argument("--ro-factor", "--Ro-factor", dest="Ro_factor", type=float, default=3.0,
+                    help="initial R_o / R (default 3)")
     add_material_args(an)
     add_run_args(an)
     an.set_defaults(func=run_annular)
@@ -76,8 +80,12 @@ def run_annular(args):
 def _steady(ds):
     import json
 
+    from ngf.measure.stationarity import wall_pressure
+
     t = json.loads(ds.attrs["stationarity"])
-    return {"steady": bool(t["steady"]), "drifting": t["failed"],
+    w = wall_pressure(ds)
+    return {"steady": bool(t["steady"]), "drifting": t["failed"], "P_wall": w["P_wall"],
+            "P_wall_err": _finite(w["P_wall_err"]), "walls_settled": w["settled"],
             "window_start_travel": float(ds.attrs["window_start_travel"]),
             "transient_extensions": int(ds.attrs["transient_extensions"])}
 
@@ -86,10 +94,14 @@ def _steady_line(rec):
     where = f"window from a wall travel of {rec['window_start_travel']:.0f}"
     if rec["transient_extensions"]:
         where += f" (the transient extended {rec['transient_extensions']} times)"
+    from ngf.report.build import wall_words
+
+    walls = "" if rec["walls_settled"] else (
+        f"\nwarning: {wall_words(rec['P_wall'], rec['P_wall_err'] or float('nan'))}; a longer --travel-steady")
     if rec["steady"]:
-        return f"steady: no monitored quantity drifts ({where})"
+        return f"steady: no monitored quantity drifts ({where})" + walls
     return (f"warning: not shown steady, drifting {', '.join(rec['drifting'])} ({where}); a longer "
-            "--travel-steady or --steady test")
+            "--travel-steady or --steady test" + walls)
 
 
 def run_planar(args):

@@ -5,23 +5,27 @@ import json
 import math
 from pathlib import Path
 
+from ngf.commands.common import add_output_flags
 from ngf.errors import ParameterError
 
 
 def register(sub):
     p = sub.add_parser("fit", help="fit the local law or A on DEM run files")
     fs = p.add_subparsers(dest="what", metavar="WHAT", parser_class=type(p))
-    loc = fs.add_parser("local", help="planar runs -> the Eq. 5 fit, as JSON")
+    loc = fs.add_parser("local", help="planar runs -> the fit of the local law μ_loc(I) (Eq. 5 of the paper)")
     loc.add_argument("runs", nargs="+", help="planar run files (.nc)")
-    loc.add_argument("--out", default=None, help="also write the JSON to this file")
+    loc.add_argument("--out", default=None, help="write the result as JSON to this file (the input of `ngf fit A --local`)")
+    add_output_flags(loc, quiet="no summary on stdout")
     loc.set_defaults(func=fit_local)
-    a = fs.add_parser("A", help="annular runs -> A with its interval, as JSON")
+    a = fs.add_parser("A", help="annular runs -> the nonlocal amplitude A with its interval and verdict")
     a.add_argument("runs", nargs="+", help="annular run files (.nc)")
-    a.add_argument("--local", required=True, help="JSON of `ngf fit local` (mu_s, mu0, b, C)")
-    a.add_argument("--I-range", type=float, nargs=2, default=(5e-4, 5e-2), help="I window (default 5e-4 5e-2)")
-    a.add_argument("--bc", default="dirichlet", help="dirichlet | neumann")
+    a.add_argument("--local", required=True, help="the JSON file of `ngf fit local --out` (mu_s, mu0, b, C)")
+    a.add_argument("--i-range", "--I-range", dest="I_range", type=float, nargs=2, default=(5e-4, 5e-2),
+                   help="window of the inertial number I fitted (default 5e-4 5e-2)")
+    a.add_argument("--bc", default="dirichlet", help="fluidity wall condition: dirichlet | neumann (default dirichlet)")
     a.add_argument("--n-boot", type=int, default=200, help="bootstrap replicates (default 200)")
-    a.add_argument("--out", default=None, help="also write the JSON to this file")
+    a.add_argument("--out", default=None, help="write the result as JSON to this file")
+    add_output_flags(a, quiet="no summary on stdout")
     a.set_defaults(func=fit_A)
     p.set_defaults(func=lambda args: p.print_help() or 2)
 
@@ -43,13 +47,25 @@ def _open(path, kind):
     return ds
 
 
-def _emit(obj, out):
+def _emit(obj, args, summary):
+    """The result: as JSON to ``--out``; on stdout the human summary, or with ``--json`` the
+    JSON (one object), or nothing with ``--quiet``."""
     from ngf.io import write_text
 
     text = json.dumps(obj, indent=2, allow_nan=False)
-    if out:
-        write_text(out, text + "\n")
-    print(text)
+    if args.out:
+        write_text(args.out, text + "\n")
+    if args.json:
+        print(json.dumps(obj, allow_nan=False))
+    elif not args.quiet:
+        print(summary + (f"\n-> {args.out}" if args.out else ""))
+
+
+def _pm(d, k, nd=3):
+    v, e = d.get(k), (d.get("stderr") or {}).get(k)
+    if v is None:
+        return "–"
+    return f"{v:.{nd}f}" + (f" ± {e:.{nd}f}" if e is not None else "")
 
 
 def fit_local(args):
@@ -58,7 +74,16 @@ def fit_local(args):
     points = [planar_point(_open(p, "planar")) for p in args.runs]
     _, res = fit(points)
     res["points"] = points
-    _emit(_clean(res), args.out)
+    res = _clean(res)
+    lines = [f"local law μ_loc(I) = μ_0 + b I + (μ_s − μ_0) exp(−I/C) from {res['n_points']} planar runs: "
+             + (f"μ_s = {_pm(res, 'mu_s')}, μ_0 = {_pm(res, 'mu0')}, b = {_pm(res, 'b', 2)}, C = {_pm(res, 'C', 4)} "
+                f"({res['status']})" if res.get("mu_s") is not None else f"failed: {res.get('message')}")]
+    for w in res.get("warnings", []):
+        lines.append(f"warning: {w}")
+    for pt in points:
+        flag = "" if pt["steady"] else f"  not steady: drifting {', '.join(pt['drifting'])}"
+        lines.append(f"  V = {pt['V']:g}: I = {pt['I']:.4g} ± {pt['I_err']:.2g}, μ = {pt['mu']:.4f} ± {pt['mu_err']:.4f}{flag}")
+    _emit(res, args, "\n".join(lines))
     return 0 if res.get("status") == "ok" else 1
 
 
@@ -83,8 +108,14 @@ def fit_A(args):
         profiles.append(prof)
         summaries.append(summ)
     res = fit(loc, profiles, I_range=tuple(args.I_range), bc=args.bc, n_boot=args.n_boot)
+    verdict = res.assess(steady=[(f"the annulus R = {s['R']:g}", s["steady"]) for s in summaries])
     out = {"A": res.A, "interval": list(res.interval), "objective": res.objective, "status": int(res.status),
-           "message": res.message, "n_points": int(res.n_points), "annular": summaries,
-           "local": {k: getattr(loc, k) for k in ("mu_s", "mu0", "b", "C")}}
-    _emit(_clean(out), args.out)
+           "message": res.message, "n_points": int(res.n_points), "rms_log_I": res.rms_log_I,
+           "verdict": verdict["verdict"], "reasons": verdict["reasons"], "summary": verdict["summary"],
+           "per_geometry": [{k: p[k] for k in ("R", "n_points", "rms", "bias", "resolved")} for p in res.per_profile],
+           "annular": summaries, "local": {k: getattr(loc, k) for k in ("mu_s", "mu0", "b", "C")}}
+    lines = [verdict["summary"]]
+    for p in out["per_geometry"]:
+        lines.append(f"  R = {p['R']:g}: {p['n_points']} points, rms ln I {p['rms']:.2f}, mean {p['bias']:+.2f}")
+    _emit(_clean(out), args, "\n".join(lines))
     return 0 if res.success and math.isfinite(res.A) else 1

@@ -24,6 +24,7 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+from ngf.commands.common import add_output_flags
 from ngf.errors import ParameterError, check_choice, check_number
 
 COLUMNS = ("r", "mu", "g", "g_loc", "I", "v")
@@ -35,19 +36,21 @@ def register(sub):
                        description=__doc__.splitlines()[0])
     p.add_argument("--mu-surf", type=float, required=True,
                    help="surface friction, one of Table 2: 0.8 0.4 0.2 0.1 0.05 0.025 0")
-    p.add_argument("--R", type=float, nargs="+", default=[25.0, 50.0, 100.0],
+    p.add_argument("--radius", "--R", dest="R", type=float, nargs="+", default=[25.0, 50.0, 100.0],
                    help="inner wall radii [d] (default 25 50 100)")
-    p.add_argument("--Ro-factor", type=float, default=3.0, help="outer radius Ro = factor * R (default 3)")
+    p.add_argument("--ro-factor", "--Ro-factor", dest="Ro_factor", type=float, default=3.0,
+                   help="outer radius Ro = factor * R (default 3)")
     drive = p.add_mutually_exclusive_group()
-    drive.add_argument("--V", type=float, default=None,
+    drive.add_argument("--wall-speed", "--V", dest="V", type=float, default=None,
                        help="inner-wall speed [d sqrt(P_w/m)]; mu_wall is solved for (default 2.5)")
     drive.add_argument("--mu-wall", type=float, nargs="+", default=None,
                        help="inner-wall stress ratio S_w/P_w instead of --V (one value, or one per R)")
-    p.add_argument("--bc", default="dirichlet", help="fluidity wall condition: dirichlet | neumann")
-    p.add_argument("--A", type=float, default=None, help="override the published nonlocal amplitude")
+    p.add_argument("--bc", default="dirichlet", help="fluidity wall condition: dirichlet | neumann (default dirichlet)")
+    p.add_argument("--amplitude", "--A", dest="A", type=float, default=None,
+                   help="nonlocal amplitude A instead of the published one (default: Table 2's)")
     p.add_argument("--n", type=int, default=None, help="solver grid nodes (default: converged grid)")
     p.add_argument("--out", required=True, help="output folder (created)")
-    p.add_argument("--quiet", action="store_true", help="no summary on stdout")
+    add_output_flags(p, quiet="no summary on stdout")
     p.set_defaults(func=main)
 
 
@@ -221,7 +224,11 @@ def main(args):
         write_text(out / name, text)
     _write_bytes(out / "mu_I.png", png_mu)
     _write_bytes(out / "velocity.png", png_v)
-    if not args.quiet:
+    if args.json:
+        import json
+
+        print(json.dumps({"out": str(out), "files": sorted(files) + ["mu_I.png", "velocity.png"], "rows": rows}))
+    elif not args.quiet:
         for r in rows:
             print(f"R = {r['R']:g}, Ro = {r['Ro']:g}: mu_wall = {r['mu_wall']:.6g}, V = {r['V']:.6g}, "
                   f"I(R) = {r['I_wall']:.4g} (A = {A:g}, {bc}, n = {r['n']})")

@@ -4,6 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ngf.commands.common import add_output_flags
 from ngf.errors import ParameterError, check_number
 
 
@@ -19,21 +20,25 @@ def register(sub):
                    help="a folder of result folders (one per material): run material by material, write each "
                         "material's small result folder there as soon as it is done, skip materials whose "
                         "result folder is current, and write the merged report there")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_output_flags(p)
     p.set_defaults(func=reproduce)
 
     r = sub.add_parser("report", help="rebuild a report without simulating: from a campaign's cached runs, "
                                       "or by merging the result folders (*/result.json) under a folder")
     r.add_argument("folder", help="the output folder of `ngf reproduce`, or a folder of result folders")
+    r.add_argument("--out", default=None, help="write the report into this folder (default: FOLDER itself)")
+    add_output_flags(r, quiet="no table on stdout")
     r.set_defaults(func=report)
 
     c = sub.add_parser("campaign", help="campaign presets")
     cs = c.add_subparsers(dest="action", metavar="ACTION", parser_class=type(c))
     show = cs.add_parser("show", help="print a preset as TOML (copy it, edit it, pass it with --campaign)")
     show.add_argument("preset", help="quick | study | paper")
+    show.add_argument("--json", action="store_true", help="print the campaign as one JSON object instead of TOML")
     show.set_defaults(func=show_preset)
     st = cs.add_parser("status", help="what a campaign folder holds: runs done, running (with progress), missing")
     st.add_argument("folder", help="the output folder of `ngf reproduce`")
+    st.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     st.set_defaults(func=campaign_status)
     c.set_defaults(func=lambda a: c.print_help() or 2)
 
@@ -71,8 +76,17 @@ def reproduce(args):
     results, files = run(camp, out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
                          results=res_dir)
     where = res_dir or out
-    print((where / "table2.md").read_text(), end="")
-    print(f"report: {where / 'report.html'}")
+    _print_report(args, where, results)
+
+
+def _print_report(args, where, results):
+    import json
+
+    if args.json:
+        print(json.dumps({"report": str(where / "report.html"), "materials": results}, allow_nan=False))
+    elif not args.quiet:
+        print((where / "table2.md").read_text(), end="")
+        print(f"report: {where / 'report.html'}")
 
 
 def report(args):
@@ -82,20 +96,27 @@ def report(args):
     from ngf.report.results import FILE
 
     folder = Path(args.folder)
+    out = folder if args.out is None else _out_folder(args.out)
     if (folder / "campaign.toml").is_file() and not (folder / FILE).is_file():
-        build(Campaign.load(folder / "campaign.toml"), folder)
+        results, _ = build(Campaign.load(folder / "campaign.toml"), folder, out=out)
     else:
-        from ngf.report.results import merged_report
+        from ngf.report.results import load, merged_report
 
-        merged_report(folder)          # ParameterError if there are no result folders either
-    print((folder / "table2.md").read_text(), end="")
-    print(f"report: {folder / 'report.html'}")
+        merged_report(folder, out)          # ParameterError if there are no result folders either
+        results = [d["result"] for d in load(folder)]
+    _print_report(args, out, results)
 
 
 def show_preset(args):
     from ngf.campaign import Campaign
 
-    sys.stdout.write(Campaign.preset(args.preset).to_toml())
+    c = Campaign.preset(args.preset)
+    if args.json:
+        import json
+
+        print(json.dumps(c.to_dict()))
+    else:
+        sys.stdout.write(c.to_toml())
 
 
 def campaign_status(args):
@@ -137,7 +158,10 @@ def campaign_status(args):
         else:
             state, extra = "missing", f"{estimated_cost(s):.3g} grain-steps"
         n[state] += 1
-        rows.append(f"{state:12s} {what:34s} {path.name}  {extra}".rstrip())
-    print("\n".join(rows))
+        rows.append({"state": state, "run": what, "file": path.name, "detail": extra})
+    if args.json:
+        print(json.dumps({"runs": rows, "counts": n, "campaign_running": alive}))
+        return
+    print("\n".join(f"{r['state']:12s} {r['run']:34s} {r['file']}  {r['detail']}".rstrip() for r in rows))
     head = "a campaign process is running" if alive else "no campaign process is running"
     print(f"{n['done']} done, {n['running']} running, {n['interrupted']} interrupted, {n['missing']} missing; {head}")

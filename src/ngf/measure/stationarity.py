@@ -39,6 +39,9 @@ The quantities:
 * planar: the top-wall stress ratio, the top-wall height, the bulk shear rate and the bulk
   pressure.
 
+:func:`wall_pressure` checks the other thing a short transient leaves unsettled: whether the
+pressure-controlled wall carries the imposed P_w.
+
 The result is a dict (JSON-ready): ``steady`` (bool), ``failed`` (names of drifting
 quantities), ``method`` ("previous stretch" or "window halves"), ``alpha`` and, per quantity,
 ``delta``, ``se``, ``tau``, ``t_crit``, ``tolerance``, ``drift``, ``n_before``, ``n_window``.
@@ -209,3 +212,35 @@ def _planar_series(allb, tol):
               "gamma_dot": np.array([b["slope"] for b in blocks]),
               "P": np.array([b["P"] for b in blocks])}
     return series, {k: tol[k] for k in series}
+
+
+#: a wall's measured pressure counts as settled within this fraction of the imposed P_w ...
+WALL_TOLERANCE = 0.05
+#: ... or within this many standard errors of its block mean
+WALL_ERRORS = 3.0
+
+
+def wall_pressure(ds):
+    """The pressure the grains put on the pressure-controlled wall over the window, against
+    the imposed P_w: the top wall's normal load per unit width (planar) or the outer wall's
+    radial load per unit arc (annular), block means with their standard error.
+
+    ``settled`` is False when the mean is further from P_w than both ``WALL_TOLERANCE``·P_w
+    and ``WALL_ERRORS`` standard errors: the wall has not come to balance with the grains
+    (a transient too short for the loose start to compact, say), and the stresses of the
+    window are not those of the imposed pressure.  Settled runs of the steady reference lie
+    within 0.1-3.2 % of P_w (planar and annular).  Returns ``P_wall, P_wall_err, P_w,
+    settled``.
+    """
+    Pw = float(ds.attrs.get("cell_P_w", 1.0))
+    if ds.attrs["cell_kind"] == "planar":
+        blocks = np.abs(ds["block_wall_normal_force"].values) / float(ds.attrs["cell_width"])
+    else:
+        blocks = ds["block_radial_load"].values / (ds["block_Ro"].values * float(ds.attrs["cell_theta"]))
+    blocks = blocks[np.isfinite(blocks)]
+    n = blocks.size
+    P = float(np.mean(blocks)) if n else float("nan")
+    err = float(np.std(blocks, ddof=1) / math.sqrt(n)) if n > 1 else float("nan")
+    off = abs(P - Pw)
+    settled = bool(math.isfinite(P) and (off <= WALL_TOLERANCE * Pw or (math.isfinite(err) and off <= WALL_ERRORS * err)))
+    return {"P_wall": P, "P_wall_err": err, "P_w": Pw, "settled": settled}

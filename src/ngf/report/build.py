@@ -103,9 +103,22 @@ def verdict_lines(meta, results):
             if not p.get("steady", True):
                 lines.append(f"  - planar V = {p['V']:g} not steady after a wall travel of "
                              f"{p['window_start_travel']:.0f}: drifting {', '.join(p['drifting'])}")
+        for what, r in ([(f"annulus R = {a['R']:g}", a) for a in res.get("annular", [])]
+                        + [(f"planar V = {p['V']:g}", p) for p in res.get("planar", [])]):
+            if r.get("walls_settled") is False:
+                lines.append(f"  - {what}: {wall_words(r['P_wall'], r['P_wall_err'])}")
     for w in meta["warnings"]:
         lines.append(f"- warning: {w}")
     return "\n".join(lines)
+
+
+def wall_words(P, err, Pw=1.0):
+    """The warning for a wall that has not settled (ngf.measure.stationarity.wall_pressure)."""
+    from ngf.measure.stationarity import WALL_ERRORS, WALL_TOLERANCE
+
+    return (f"the walls have not settled: the pressure on the pressure-controlled wall over the window is "
+            f"{P:.3g} ± {err:.2g} against the imposed {Pw:g} (settled: within {100 * WALL_TOLERANCE:.0f} % of it "
+            f"or {WALL_ERRORS:g} standard errors); the window's stresses are not those of the imposed pressure")
 
 
 def stress_note(cal):
