@@ -166,3 +166,27 @@ def test_batches_merge_the_window_blocks_for_the_errors(study, two):
     np.testing.assert_allclose(p2["I"][i2], p4["I"][i4], rtol=1e-6)
     assert not np.allclose(p2["I_err"][i2], p4["I_err"][i4])        # the errors do change
     assert s2["steady"] == s4["steady"] and s2["drifting"] == s4["drifting"]
+
+
+def test_figures_for_print_and_numbers_rounded_to_their_errors(study, tmp_path, capsys):
+    from ngf.report import figures
+    from ngf.report.tables import pm
+
+    out = tmp_path / "print"
+    try:
+        assert cli(["report", str(study / "results"), "--out", str(out), "--fig-format", "png,pdf,svg",
+                    "--dpi", "200", "--quiet"]) == 0
+    finally:
+        figures.configure("png", 150)
+    assert capsys.readouterr().out == ""
+    names = {p.name for p in (out / "figures").iterdir()}
+    for stem in ("fig3_4_planar_mu_I", "fig6_A_mu_s", "fig5_mu_I_musurf0p4"):
+        assert {stem + ".png", stem + ".pdf", stem + ".svg"} <= names
+    assert (out / "figures" / "fig6_A_mu_s.pdf").read_bytes()[:4] == b"%PDF"
+    assert cli(["report", str(study / "results"), "--fig-format", "png,tiff"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "fig_format = 'png,tiff'" in err
+    assert (pm(0.2514, 0.0069), pm(1.0539, 0.0773), pm(0.5, 0.15), pm(123.4, 27)) == (
+        "0.251 ± 0.007", "1.05 ± 0.08", "0.50 ± 0.15", "123 ± 27")
+    html = (out / "report.html").read_text()
+    assert "± 0.0" in html and "0.25142399" not in html

@@ -20,13 +20,15 @@ def register(sub):
                    help="a folder of result folders (one per material): run material by material, write each "
                         "material's small result folder there as soon as it is done, skip materials whose "
                         "result folder is current, and write the merged report there")
-    add_output_flags(p)
+    _figure_flags(p)
+    add_output_flags(p, quiet="no progress bar (the table is still printed)")
     p.set_defaults(func=reproduce)
 
     r = sub.add_parser("report", help="rebuild a report without simulating: from a campaign's cached runs, "
                                       "or by merging the result folders (*/result.json) under a folder")
     r.add_argument("folder", help="the output folder of `ngf reproduce`, or a folder of result folders")
     r.add_argument("--out", default=None, help="write the report into this folder (default: FOLDER itself)")
+    _figure_flags(r)
     add_output_flags(r, quiet="no table on stdout")
     r.set_defaults(func=report)
 
@@ -41,6 +43,19 @@ def register(sub):
     st.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     st.set_defaults(func=campaign_status)
     c.set_defaults(func=lambda a: c.print_help() or 2)
+
+
+def _figure_flags(p):
+    p.add_argument("--fig-format", default="png",
+                   help="figure formats, comma-separated: png, pdf, svg (png is always written: the HTML report "
+                        "embeds it) (default png)")
+    p.add_argument("--dpi", type=int, default=150, help="resolution of the PNG figures (default 150)")
+
+
+def _configure_figures(args):
+    from ngf.report import figures
+
+    figures.configure(args.fig_format, args.dpi)
 
 
 def _campaign(args):
@@ -63,6 +78,7 @@ def reproduce(args):
     from ngf.campaign import reproduce as run
 
     camp = _campaign(args)
+    _configure_figures(args)
     if args.workers is not None:
         check_number("workers", args.workers, 1, 4096, integer=True)
     if args.scheduler is not None:
@@ -76,15 +92,17 @@ def reproduce(args):
     results, files = run(camp, out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
                          results=res_dir)
     where = res_dir or out
-    _print_report(args, where, results)
+    _print_report(args, where, results, table=True)
 
 
-def _print_report(args, where, results):
+def _print_report(args, where, results, table=False):
+    """The table and the report's path on stdout (``table``: even with --quiet, which for
+    ``ngf reproduce`` silences the progress bar only), or the results as JSON."""
     import json
 
     if args.json:
         print(json.dumps({"report": str(where / "report.html"), "materials": results}, allow_nan=False))
-    elif not args.quiet:
+    elif table or not args.quiet:
         print((where / "table2.md").read_text(), end="")
         print(f"report: {where / 'report.html'}")
 
@@ -95,6 +113,7 @@ def report(args):
 
     from ngf.report.results import FILE
 
+    _configure_figures(args)
     folder = Path(args.folder)
     out = folder if args.out is None else _out_folder(args.out)
     if (folder / "campaign.toml").is_file() and not (folder / FILE).is_file():

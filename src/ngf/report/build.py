@@ -154,7 +154,9 @@ def _table(head, rows):
 
 
 def _pm(v, e, nd=4):
-    return _num(v, nd) if e is None else f"{_num(v, nd)} ± {_num(e, 2)}"
+    from ngf.report.tables import pm
+
+    return _num(v, nd) if e is None else pm(v, e)
 
 
 def _material_html(res):
@@ -198,11 +200,17 @@ def _html(meta, results, rows, figs):
              f"{meta['n_runs']} DEM runs.</p>",
              f"<p>{esc(stress_note(meta['calibration']))}</p>",
              "<h2>Table 2: ours beside the paper's</h2><table><tr>"]
-    cols = ["mu_surf", "A", "A_low", "A_high", "paper_A", "A_rms_log_I", "A_verdict", "mu_s", "mu_s_err",
-            "paper_mu_s", "mu0", "paper_mu0", "b", "paper_b", "C", "paper_C"]
-    parts.append("".join(f"<th>{esc(c)}</th>" for c in cols) + "</tr>")
+    head = ["μ_surf", "A", "A interval", "A (paper)", "rms ln I", "verdict on A", "μ_s", "μ_s (paper)",
+            "μ_0", "μ_0 (paper)", "b", "b (paper)", "C", "C (paper)", "spread Δμ/μ_s"]
+    parts.append("".join(f"<th>{esc(c)}</th>" for c in head) + "</tr>")
     for r in rows:
-        parts.append("<tr>" + "".join(f"<td>{'–' if r[c] is None else (f'{r[c]:.4g}' if isinstance(r[c], float) else esc(str(r[c])))}</td>" for c in cols) + "</tr>")
+        iv = "–" if r["A_low"] is None else f"[{r['A_low']:.2f}, {r['A_high']:.2f}]"
+        cells = [f"{r['mu_surf']:g}", _num(r["A"], 3), iv, _num(r["paper_A"], 3), _num(r["A_rms_log_I"], 2),
+                 r["A_verdict"] or "–"]
+        for k in ("mu_s", "mu0", "b", "C"):
+            cells += [_pm(r[k], r[k + "_err"]), _num(r["paper_" + k], 4)]
+        cells.append(_num(r.get("spread_over_mu_s"), 2))
+        parts.append("<tr>" + "".join(f"<td>{esc(str(c))}</td>" for c in cells) + "</tr>")
     parts.append("</table>")
     for w in meta["warnings"]:
         parts.append(f"<p><b>Warning:</b> {esc(w)}</p>")

@@ -1,7 +1,37 @@
-"""The figures of a campaign report (matplotlib, Agg): paper Figs. 3–6, profiles, snapshots."""
+"""The figures of a campaign report (matplotlib, Agg): paper Figs. 3–6, profiles, snapshots.
+
+Every figure is written as PNG (embedded in report.html) and in each further format of
+:data:`FORMATS` (``pdf``, ``svg``) beside it, at :data:`DPI` (``ngf reproduce|report
+--fig-format png,pdf --dpi 300``: :func:`configure`).  Axes carry the paper's notation in
+math text and their units (d = m = P_w = 1: lengths in d, speeds in d sqrt(P_w/m)).
+"""
 from __future__ import annotations
 
 import numpy as np
+
+#: formats every figure is written in (png always: the HTML report embeds it)
+FORMATS = ("png",)
+#: resolution of the raster formats
+DPI = 150
+ALLOWED_FORMATS = ("png", "pdf", "svg")
+SPEED = r"[$d\sqrt{P_w/m}$]"
+
+
+def configure(formats=None, dpi=None):
+    """Set the figure formats (a comma-separated string or a sequence of png, pdf, svg) and
+    the dpi; ParameterError naming the value otherwise."""
+    from ngf.errors import ParameterError, check_number
+
+    global FORMATS, DPI
+    if formats is not None:
+        fs = [f.strip().lower() for f in (formats.split(",") if isinstance(formats, str) else formats) if f.strip()]
+        bad = [f for f in fs if f not in ALLOWED_FORMATS]
+        if bad or not fs:
+            raise ParameterError(f"fig_format = {formats!r}: allowed formats are {', '.join(ALLOWED_FORMATS)} "
+                                 "(comma-separated)")
+        FORMATS = tuple(["png"] + [f for f in fs if f != "png"])
+    if dpi is not None:
+        DPI = int(check_number("dpi", dpi, 30, 2400, integer=True))
 
 
 def _plt():
@@ -14,10 +44,16 @@ def _plt():
 
 
 def _save(fig, path):
+    """``path`` (.png) and the same figure in every other format of FORMATS beside it."""
+    from pathlib import Path
+
     from ngf.io import atomic_path
 
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+    path = Path(path)
+    for fmt in FORMATS:
+        target = path.with_suffix("." + fmt)
+        with atomic_path(target, suffix="." + fmt) as tmp:
+            fig.savefig(tmp, dpi=DPI, format=fmt)
     _plt().close(fig)
 
 
@@ -52,7 +88,7 @@ def planar_mu_I(results, path):
         me = np.array([p["mu_err"] or 0 for p in pts], float)
         Ig = np.logspace(-4, 0, 300)
         for ax in axs:
-            ax.errorbar(I, mu, xerr=Ie, yerr=me, fmt="o", ms=4, color=c, label=f"μ_surf = {res['mu_surf']:g}")
+            ax.errorbar(I, mu, xerr=Ie, yerr=me, fmt="o", ms=4, color=c, label=f"$\\mu_{{surf}}$ = {res['mu_surf']:g}")
             if loc is not None:
                 ax.plot(Ig, loc.mu(Ig), "-", color=c, lw=1)
             if res.get("paper"):
@@ -64,10 +100,10 @@ def planar_mu_I(results, path):
     for ax in axs:
         ax.set_ylim(0.0, top)
     for ax in axs:
-        ax.set_xlabel("I")
-        ax.set_ylabel("μ")
-    axs[0].set_title("planar shear: DEM, Eq. 5 fit (—), paper (···)")
-    axs[1].set_title("semilog")
+        ax.set_xlabel("inertial number $I$")
+        ax.set_ylabel(r"stress ratio $\mu = \tau / P$")
+    axs[0].set_title(r"planar shear: DEM, fit of $\mu_{loc}(I)$ (—), paper (···)", fontsize=10)
+    axs[1].set_title("semilog", fontsize=10)
     axs[0].legend(fontsize=8)
     fig.tight_layout()
     _save(fig, path)
@@ -96,7 +132,7 @@ def ngf_vs_dem(res, data, path, I_range=(5e-4, 5e-2)):
     for k, (prof, summ) in enumerate(zip(data["profiles"], res["annular"])):
         c = f"C{k + 1}"
         ok = ~(prof["I"] <= prof["I_floor"])
-        ax.plot(prof["I"][ok], prof["mu"][ok], ".", ms=3, color=c, label=f"annulus R = {summ['R']:g}")
+        ax.plot(prof["I"][ok], prof["mu"][ok], ".", ms=3, color=c, label=f"annulus $R$ = {summ['R']:g}")
         ax.plot(prof["I"][~ok], prof["mu"][~ok], "o", ms=2.5, mfc="none", mew=0.5, color=c)
         sol = _ngf(prof, loc, A)
         if sol is not None:
@@ -112,8 +148,8 @@ def ngf_vs_dem(res, data, path, I_range=(5e-4, 5e-2)):
     ax.set_xscale("log")
     ax.set_xlim(1e-5, 1)
     ax.set_ylim(0.0, 0.7)
-    ax.set_xlabel("$I$")
-    ax.set_ylabel(r"$\mu$")
+    ax.set_xlabel("inertial number $I$")
+    ax.set_ylabel(r"stress ratio $\mu$")
     title = f"$\\mu_{{surf}}$ = {res['mu_surf']:g}"
     if A:
         lo_, hi_ = res["A"]["interval"]
@@ -155,10 +191,10 @@ def summary_vs_mu_surf(results, path):
                             fmt="o", color="C3", capsize=3)
     axs[0].plot([], [], "o", color="C3", label="ngf")
     axs[1].plot([], [], "o", color="C3", label="ngf")
-    axs[0].set_ylabel("A")
-    axs[1].set_ylabel("μ_s")
+    axs[0].set_ylabel("nonlocal amplitude $A$")
+    axs[1].set_ylabel(r"yield stress ratio $\mu_s$")
     for ax in axs:
-        ax.set_xlabel("μ_surf")
+        ax.set_xlabel(r"surface friction $\mu_{surf}$")
         ax.legend(fontsize=8)
     fig.tight_layout()
     _save(fig, path)
@@ -174,22 +210,22 @@ def velocity_profiles(res, data, path):
     for k, pt in enumerate(data["planar"]):
         y, v = pt["y"], pt["v_x"]
         ok = np.isfinite(v)
-        axs[0].plot(y[ok], v[ok] / pt["V"], "-", lw=1, color=f"C{k % 10}", label=f"V = {pt['V']:g}")
-    axs[0].set_xlabel("y [d]")
-    axs[0].set_ylabel("v_x / V")
+        axs[0].plot(y[ok], v[ok] / pt["V"], "-", lw=1, color=f"C{k % 10}", label=f"$V$ = {pt['V']:g}")
+    axs[0].set_xlabel("height $y$ [$d$]")
+    axs[0].set_ylabel("$v_x / V$")
     axs[0].set_title("planar")
     axs[0].legend(fontsize=7)
     loc, A = local_law(res.get("local")), res["A"].get("A")
     for k, (prof, pr) in enumerate(zip(data["profiles"], data["radial"])):
         c = f"C{k + 1}"
-        axs[1].plot(pr["r"] - prof["R"], pr["v_theta"], "-", color=c, lw=1, label=f"DEM R = {prof['R']:g}")
+        axs[1].plot(pr["r"] - prof["R"], pr["v_theta"], "-", color=c, lw=1, label=f"DEM $R$ = {prof['R']:g}")
         sol = _ngf(prof, loc, A)
         if sol is not None:
             axs[1].plot(sol.r - prof["R"], sol.v, "--", color=c, lw=1)
     axs[1].set_yscale("log")
     axs[1].set_ylim(1e-5, 10)
-    axs[1].set_xlabel("r − R [d]")
-    axs[1].set_ylabel("v_θ")
+    axs[1].set_xlabel("distance from the inner wall $r - R$ [$d$]")
+    axs[1].set_ylabel(r"$v_\theta$ " + SPEED)
     axs[1].set_title("annular: DEM (—), NGF with the calibrated A (- -)")
     axs[1].legend(fontsize=7)
     fig.tight_layout()
@@ -220,8 +256,10 @@ def snapshot(ds, path, title=""):
     ax.set_xlim(x.min() - 1, x.max() + 1)
     ax.set_ylim(y.min() - 1, y.max() + 1)
     ax.set_aspect("equal")
+    ax.set_xlabel("$x$ [$d$]")
+    ax.set_ylabel("$y$ [$d$]")
     ax.set_title(title, fontsize=9)
-    fig.colorbar(col, ax=ax, label="speed", shrink=0.7)
+    fig.colorbar(col, ax=ax, label="grain speed $|v|$ " + SPEED, shrink=0.7)
     del span
     fig.tight_layout()
     _save(fig, path)
@@ -242,8 +280,8 @@ def spread_vs_mu_surf(results, path):
                 g = next((g for g in sp["per_geometry"] if g["R"] == R), None)
                 v = None if g is None or g["rms"] is None else g["rms"] / (1.0 if key == "rms" else sp["mu_s"])
                 y.append(np.nan if v is None else v)
-            ax.plot(ms, y, ".:", color=f"C{k}", label=f"R = {R:g}")
-        ax.set_xlabel(r"$\mu_{surf}$")
+            ax.plot(ms, y, ".:", color=f"C{k}", label=f"$R$ = {R:g}")
+        ax.set_xlabel(r"surface friction $\mu_{surf}$")
         ax.set_ylabel(label)
         ax.set_ylim(bottom=0)
     axs[0].legend(fontsize=8)
@@ -274,8 +312,8 @@ def A_vs_transient(results, path):
             ax.plot([start], [a["A"]], "s", color=c, ms=7, mfc="none")
     ax.plot([], [], "s", color="0.4", mfc="none", label="the run's window (calibrated A)")
     ax.axvline(100, color="0.6", ls=":", lw=1)
-    ax.set_xlabel("wall travel at the start of the window [d]")
-    ax.set_ylabel("A")
+    ax.set_xlabel("wall travel at the start of the window [$d$]")
+    ax.set_ylabel("nonlocal amplitude $A$")
     ax.set_yscale("log")
     ax.legend(fontsize=7)
     fig.tight_layout()

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 
 PARAMS = ("A", "mu_s", "mu0", "b", "C")
 #: agreement with the paper's Table 2: |ours − paper| at most this (A also agrees when the
@@ -57,6 +58,22 @@ def to_csv(rows):
     return buf.getvalue()
 
 
+def pm(v, e):
+    """``v ± e`` rounded to the error: e to two significant digits when its first is 1 or 2,
+    else one, and v to the same decimal place (``0.2514, 0.0069`` → ``0.251 ± 0.007``); a
+    value without a usable error keeps 4 significant digits; a missing value is a dash."""
+    if v is None or not math.isfinite(v):
+        return "–"
+    if e is None or not math.isfinite(e) or e <= 0:
+        return f"{v:.4g}"
+    k = math.floor(math.log10(e))
+    dec = (2 if e / 10 ** k < 3 else 1) - 1 - k
+    if dec >= 0:
+        return f"{v:.{dec}f} ± {e:.{dec}f}"
+    q = 10 ** (-dec)
+    return f"{round(v / q) * q:.0f} ± {round(e / q) * q:.0f}"
+
+
 def _f(x, nd=3):
     return "–" if x is None else f"{x:.{nd}f}"
 
@@ -67,13 +84,12 @@ def to_markdown(rows):
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         iv = "–" if r["A_low"] is None else f"[{r['A_low']:.2f}, {r['A_high']:.2f}]"
-        def pm(k, nd=3):
-            v, e = r[k], r.get(k + "_err")
-            return _f(v, nd) if e is None else f"{_f(v, nd)} ± {_f(e, nd)}"
+        def err(k):
+            return pm(r[k], r.get(k + "_err"))
         lines.append(f"| {r['mu_surf']:g} | {_f(r['A'], 2)} | {iv} | {_f(r['paper_A'], 2)} | {_f(r['diff_A'], 2)} | "
                      f"{_f(r.get('A_rms_log_I'), 2)} | {r.get('A_verdict') or '–'} | "
-                     f"{pm('mu_s')} | {_f(r['paper_mu_s'])} | {_f(r['diff_mu_s'])} | {pm('mu0')} | {_f(r['paper_mu0'])} | "
-                     f"{pm('b', 2)} | {_f(r['paper_b'], 2)} | {pm('C')} | {_f(r['paper_C'])} |")
+                     f"{err('mu_s')} | {_f(r['paper_mu_s'])} | {_f(r['diff_mu_s'])} | {err('mu0')} | {_f(r['paper_mu0'])} | "
+                     f"{err('b')} | {_f(r['paper_b'], 2)} | {err('C')} | {_f(r['paper_C'])} |")
     return "\n".join(lines) + "\n"
 
 
