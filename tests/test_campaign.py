@@ -63,6 +63,12 @@ def test_end_to_end_writes_every_output(done, tiny):
         assert "calibration.average = area" in text and "calibration.stress = contact" in text
     csv = (done / "table2.csv").read_text().splitlines()
     assert csv[0].startswith("mu_surf,A,A_low,A_high") and csv[1].startswith("0.4,")
+    import csv as csvmod
+
+    index = list(csvmod.DictReader((done / "runs" / "index.csv").open()))
+    assert sorted(r["file"] for r in index) == sorted(run_path(done, s).name for s in tiny.runs())
+    assert sorted(float(r["V"]) for r in index if r["kind"] == "planar") == [0.5, 1.0, 2.0, 4.0]
+    assert all(r["done"] == "True" and r["mu_surf"] == "0.4" for r in index)
 
 
 def test_second_invocation_runs_nothing(done, tiny, monkeypatch):

@@ -90,3 +90,34 @@ def check_folder_writable(path, name="out"):
 
 def version_attrs():
     return {"ngf_version": __version__}
+
+
+#: run attributes that sweep_coords makes coordinates, with their units
+SWEEP_INPUTS = {"material_mu_surf": ("1", "surface friction"), "cell_V": ("d sqrt(P_w/m)", "wall speed"),
+                "cell_R": ("d", "inner-wall radius"), "cell_gap": ("d", "gap between the walls"),
+                "cell_sector": ("1", "sector Θ/2π"), "seed": ("1", "random seed of the start")}
+
+
+def sweep_coords(ds):
+    """A run file as one member of a sweep: its scalar inputs (``mu_surf``, ``V``, ``R`` or
+    ``gap``, ``sector``, ``seed``) as scalar coordinates, ``t`` as a coordinate on
+    ``record``, and index coordinates on ``record``, ``block``, ``transient_block`` and
+    ``grain`` (runs of different lengths are padded with NaN when concatenated).  Pass
+    it as ``preprocess`` to ``xarray.open_mfdataset(files, preprocess=ngf.io.sweep_coords,
+    combine="nested", concat_dim="run", join="outer")``, or map it over opened files before
+    ``xarray.concat(..., dim="run", join="outer")``; a campaign's ``runs/index.csv`` says
+    which file holds which run.  The data are not changed."""
+    import numpy as np
+
+    ds = ds.copy()
+    coords = {}
+    for key, (units, name) in SWEEP_INPUTS.items():
+        if key in ds.attrs:
+            coords[key.split("_", 1)[1] if key.startswith(("cell_", "material_")) else key] = (
+                (), ds.attrs[key], {"units": units, "long_name": name})
+    if "t" in ds.data_vars:
+        ds = ds.set_coords("t")
+    for dim in ("record", "block", "transient_block", "grain"):
+        if dim in ds.dims and dim not in ds.indexes:
+            coords[dim] = (dim, np.arange(ds.sizes[dim]), {"units": "1", "long_name": f"{dim.replace('_', ' ')} index"})
+    return ds.assign_coords(coords)

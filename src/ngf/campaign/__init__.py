@@ -39,9 +39,13 @@ def run_campaign(campaign, folder, workers=None, scheduler=None, progress=True, 
     before = _snapshot(folder)
     h = _log_to(folder)
     try:
+        from ngf.campaign.cache import write_index
+
         write_text(folder / "campaign.toml", campaign.to_toml())
-        return execute(campaign.runs(), folder, workers=workers, scheduler=scheduler, progress=progress,
+        done = execute(campaign.runs(), folder, workers=workers, scheduler=scheduler, progress=progress,
                        rebalance=rebalance)
+        write_index(campaign.runs(), folder)
+        return done
     except ParameterError:
         if not any((folder / "runs").glob("*.nc*")):      # nothing was run: leave no trace
             log.removeHandler(h)

@@ -74,3 +74,29 @@ def load_verified(path, spec=None):
     if data_checksum(ds) != a["data_sha256"]:
         return None
     return ds
+
+
+#: the columns of runs/index.csv
+INDEX_COLUMNS = ("file", "kind", "mu_surf", "V", "R", "sector", "gap", "width", "travel_steady",
+                 "travel_average", "steady", "start", "seed", "done")
+
+
+def write_index(specs, folder):
+    """``folder/runs/index.csv``: one row per run of the campaign, its file and parameters
+    (and whether its file is there), so that a sweep can be opened by parameter."""
+    import csv
+    import io
+
+    from ngf.io import write_text
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(INDEX_COLUMNS)
+    for s in specs:
+        c = s["cell"]
+        path = run_path(folder, s)
+        w.writerow([path.name, s["kind"], s["material"]["mu_surf"], c.get("V", ""), c.get("R", ""),
+                    c.get("sector", ""), c.get("gap", ""), c.get("width", ""), c.get("travel_steady", ""),
+                    c.get("travel_average", ""), c.get("steady", "fixed"), c.get("start", "loose"), s["seed"],
+                    path.is_file()])
+    return write_text(Path(folder) / "runs" / "index.csv", buf.getvalue())

@@ -113,6 +113,27 @@ class NGFSolution:
         """Alias of :attr:`r` (planar shear: distance from the fixed wall [d])."""
         return self.r
 
+    #: units and long names of the arrays (d = m = P_w = 1)
+    UNITS = {"mu": ("1", "stress ratio tau/P"), "P": ("P_w", "pressure"),
+             "g": ("sqrt(P_w/m)", "granular fluidity (gamma_dot = g mu)"),
+             "g_loc": ("sqrt(P_w/m)", "local fluidity sqrt(P/m) I_loc(mu)/mu"),
+             "xi": ("d", "cooperativity length A d / sqrt(|mu - mu_s|)"),
+             "gdot": ("sqrt(P_w/m)", "shear rate"), "I": ("1", "inertial number"),
+             "v": ("d sqrt(P_w/m)", "velocity along the flow (annulus: v_theta)")}
+
+    def to_xarray(self):
+        """The solution as an ``xarray.Dataset`` on the coordinate ``r`` (planar: the
+        distance from the fixed wall), with units, long names and the inputs of
+        :attr:`info`, ``status`` and ``message`` as attributes."""
+        import xarray as xr
+
+        where = "radius" if self.info.get("geometry") == "annular" else "distance from the fixed wall"
+        data = {k: ("r", getattr(self, k), {"units": u, "long_name": n}) for k, (u, n) in self.UNITS.items()}
+        attrs = {k: v for k, v in self.info.items() if isinstance(v, (int, float, str))}
+        attrs.update(status=self.status, message=self.message, Conventions="CF-1.10",
+                     units_system="d = 1 (mean grain diameter), m = 1 (mean grain mass), P_w = 1 (wall pressure)")
+        return xr.Dataset(data, coords={"r": ("r", self.r, {"units": "d", "long_name": where})}, attrs=attrs)
+
     @property
     def V(self):
         """Velocity of the moving wall [d/time]: ``v[0]`` (annulus) or ``v[-1]`` (planar)."""

@@ -332,7 +332,9 @@ class RunRecorder:
         ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
         if summaries and window and len(window) == cell.n_blocks:
             add_summaries(ds)
-        return ds
+        from ngf.metadata import annotate
+
+        return annotate(ds)
 
 
 def add_summaries(ds):
@@ -402,4 +404,6 @@ def state_file(ds):
     out.attrs = {k: v for k, v in ds.attrs.items() if k not in ("stationarity", "transient_tests", "data_sha256")}
     out.attrs["state_of_run"] = str(ds.attrs.get("run_hash", ""))
     out.attrs["state_travel"] = float(ds.attrs.get("steps", 0)) * float(ds.attrs.get("dt", 0.0)) * float(ds.attrs.get("cell_V", 0.0))
-    return out
+    from ngf.metadata import annotate
+
+    return annotate(out)

@@ -97,7 +97,7 @@ def stress_fields(ds, names, stress):
     return out
 
 
-def planar_bulk(ds, exclude=None, stress="contact", average="area", flow="disp"):
+def planar_bulk(ds, exclude=None, stress="contact", average="area", flow="disp", as_dataset=False):
     """Bulk μ, I, P, γ̇, φ with jackknife errors from a planar run Dataset.
 
     Parameters
@@ -124,10 +124,13 @@ def planar_bulk(ds, exclude=None, stress="contact", average="area", flow="disp")
     slope, σ_xy, P, φ; with ``average="grains"`` the window's stress over the window's φ),
     never from means of per-block ratios or ``|·|``; errors are
     delete-one-block jackknife errors; ``I_floor`` is the noise floor of I (as in
-    :mod:`ngf.measure.radial`).
+    :mod:`ngf.measure.radial`).  ``as_dataset=True``: the same as an ``xarray.Dataset`` (the
+    window values as scalars, the per-block values on ``block``) with units.
     """
     from ngf.measure.radial import FLOWS, Z_FLOOR
 
+    if as_dataset:
+        return _bulk_dataset(planar_bulk(ds, exclude, stress, average, flow))
     if exclude is None:
         exclude = float(ds.attrs["cell_exclude"])
     y = ds["y"].values
@@ -164,4 +167,26 @@ def planar_bulk(ds, exclude=None, stress="contact", average="area", flow="disp")
         out[key + "_err"] = float(err[key])
     out["I_floor"] = float(Z_FLOOR * err["slope"] / np.sqrt(full["P"]))
     out["blocks"] = blocks
+    return out
+
+
+def _bulk_dataset(b):
+    """:func:`planar_bulk`'s dict as a Dataset with units (see ngf.metadata)."""
+    import xarray as xr
+
+    from ngf.metadata import CONVENTIONS, FIELDS, UNITS_SYSTEM
+
+    def meta(k, what):
+        base = k[:-4] if k.endswith("_err") else k
+        return {"units": FIELDS.get(base, "d" if base == "exclude" else "1"), "long_name": f"{what} {k.replace('_', ' ')}"}
+
+    data = {k: ((), v, meta(k, "bulk")) for k, v in b.items() if isinstance(v, (int, float))}
+    keys = [k for k, v in b["blocks"][0].items() if isinstance(v, (int, float, np.floating))] if b["blocks"] else []
+    for k in keys:
+        data[f"block_{k}"] = (("block",), np.array([blk[k] for blk in b["blocks"]], float), meta(k, "per-block"))
+    attrs = {k: v for k, v in b.items() if isinstance(v, str)}
+    attrs.update(Conventions=CONVENTIONS, units_system=UNITS_SYSTEM)
+    out = xr.Dataset(data, attrs=attrs)
+    if "block" in out.dims:
+        out = out.assign_coords(block=("block", np.arange(out.sizes["block"]), {"units": "1", "long_name": "block index"}))
     return out

@@ -81,7 +81,7 @@ def derived(r, v, srt, P):
 
 
 def radial_profiles(ds, smooth=None, stress="contact", average="area", flow="disp", n_boot=0,
-                    seed=0):
+                    seed=0, as_dataset=False):
     """Smoothed radial profiles with jackknife errors from an annular run Dataset.
 
     Returns a dict of 1-D arrays on ``r`` (restricted to the gap between the wall
@@ -97,7 +97,13 @@ def radial_profiles(ds, smooth=None, stress="contact", average="area", flow="dis
     (the velocity variable used).
     ``stress``: ``"contact"`` (default) or ``"total"`` (contact + kinetic);
     ``average``: ``"area"`` (default, Eq. 9) or ``"grains"`` (σ/φ).
+    ``as_dataset=True``: the same as an ``xarray.Dataset`` on ``r`` (per-block arrays on
+    ``block``, bootstrap replicates on ``boot``) with units (:func:`ngf.metadata.to_dataset`).
     """
+    if as_dataset:
+        from ngf.metadata import to_dataset
+
+        return to_dataset(radial_profiles(ds, smooth, stress, average, flow, n_boot, seed), "r")
     check_choice("average", average, AVERAGE)
     vname = velocity_name(ds, flow)
     r = ds["r"].values
