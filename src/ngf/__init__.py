@@ -12,13 +12,20 @@ __version__ = "0.2.0"
 from ngf.errors import ParameterError  # noqa: E402
 from ngf.material import Material  # noqa: E402
 
-__all__ = ["__version__", "ParameterError", "Material", "dem", "measure", "published"]
+#: the sub-packages, imported on first use (`import ngf` stays fast and compiles no kernel)
+SUBPACKAGES = ("dem", "measure", "rheology", "continuum", "calibrate", "published", "campaign", "report",
+               "metadata", "io")
+
+__all__ = ["__version__", "ParameterError", "Material", *SUBPACKAGES]
 
 
 def __getattr__(name):
-    # lazy sub-packages: `import ngf` stays fast and does not compile kernels
     import importlib
 
-    if name in {"dem", "measure", "rheology", "continuum", "calibrate", "published"}:
+    if name in SUBPACKAGES:
         return importlib.import_module(f"ngf.{name}")
     raise AttributeError(f"module 'ngf' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(SUBPACKAGES))

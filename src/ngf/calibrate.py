@@ -60,7 +60,7 @@ from ngf.continuum import solve_annular
 from ngf.continuum.annular import _annulus_scales, default_points
 from ngf.continuum.fluidity import BCS, check_rheology
 
-__all__ = ["fit_A", "CalibrationResult", "objective", "assess", "THRESHOLDS"]
+__all__ = ["fit_A", "CalibrationResult", "objective", "assess", "THRESHOLDS", "profile_of_run", "point_of_run"]
 
 #: The thresholds of :func:`assess`, in ln I where they are misfits: ``ln 2`` is a factor 2 in
 #: I (the level at which NGF describes DEM creep in the literature), ``ln 3`` a factor 3.
@@ -533,3 +533,26 @@ def assess(result, steady=None, A_ref=None, thresholds=None):
         line += " (" + "; ".join(reasons) + ")"
     return {"verdict": verdict, "reasons": reasons, "summary": line,
             "checks": {"rms_log_I": rms, "boot_failed": nf, "n_boot": nb}}
+
+
+def profile_of_run(ds, stress="contact", average="area", n_boot=200, seed=0, batches=0):
+    """The calibration input of one annular run (a run file opened with xarray, or the
+    Dataset :func:`ngf.dem.run` returns): the profile dict :func:`fit_A` takes — ``r, mu, I,
+    I_err, I_floor`` over the gap 2 d or more from either wall, ``R``, the mean ``Ro``,
+    ``mu_wall = S_w/P_w``, ``n_blocks`` and, with ``n_boot > 0``, the bootstrap replicates
+    (blocks resampled, seeded: give each annulus its own ``seed``, e.g. from
+    ``numpy.random.SeedSequence(0).spawn(n)``).  ``stress``, ``average``, ``batches`` as in
+    a campaign's ``[calibration]`` (docs/campaigns.md)."""
+    from ngf.campaign.analysis import annular_profile
+
+    return annular_profile(ds, stress=stress, average=average, n_boot=n_boot, seed=seed, batches=batches)[0]
+
+
+def point_of_run(ds, stress="contact", average="area"):
+    """The (μ, I) point of one planar run, with its errors, pressure, packing and the
+    stationarity of its window: a dict of ``V, I, I_err, mu, mu_err, P, phi, gamma_dot,
+    I_floor, steady, ...``; a list of them is the input of
+    :meth:`ngf.rheology.LocalRheology.fit` (``I``, ``mu``, ``sigma = mu_err``)."""
+    from ngf.campaign.analysis import planar_point
+
+    return planar_point(ds, stress=stress, average=average)
