@@ -23,6 +23,7 @@ COMMAND_MODULES = [
     "ngf.commands.predict",
     "ngf.commands.reproduce",
     "ngf.commands.fit",
+    "ngf.commands.export",
 ]
 
 

@@ -41,6 +41,12 @@ def add_run_args(p):
                    help="continue from the checkpoint OUT.ckpt if there is one (bitwise the same result)")
     g.add_argument("--checkpoint-every", type=float, default=60.0,
                    help="seconds of wall time between checkpoints in OUT.ckpt (default 60; also on SIGINT/SIGTERM)")
+    g.add_argument("--dump-every", default=None,
+                   help="write a trajectory frame this often: a time in sqrt(m/P_w) (10) or steps (5000steps), "
+                        "rounded to the run's record interval (default: no trajectory)")
+    g.add_argument("--dump-format", default="xyz",
+                   help="trajectory format: xyz (extended XYZ, OUT with .xyz) | lammps (LAMMPS dump, OUT with "
+                        ".lammpstrj) (default xyz)")
     g.add_argument("--threads", default="auto",
                    help="engine threads: a number, or 'auto' (default): one below 8,000 grains, "
                         "the idle cores above; the results do not depend on it")

@@ -40,7 +40,20 @@ def run_with_checkpoints(cell, mat, args, out):
     every = check_number("checkpoint_every", args.checkpoint_every, 0.0, 1e7)
     return run(cell, mat, seed=args.seed, integrator=args.integrator, dt_fraction=args.dt_fraction,
                skin=args.skin, threads=threads_from(args.threads), progress=not args.quiet,
-               checkpoint=str(out) + ".ckpt", checkpoint_every=every, resume=args.resume)
+               checkpoint=str(out) + ".ckpt", checkpoint_every=every, resume=args.resume,
+               dump=dump_of(args, out))
+
+
+def dump_of(args, out):
+    """The trajectory of ``--dump-every`` (None without it), beside OUT."""
+    from ngf.dem.dump import FORMATS, SUFFIX, Dump, parse_every
+    from ngf.errors import check_choice
+
+    check_choice("dump_format", args.dump_format, FORMATS)
+    if args.dump_every is None:
+        return None
+    parse_every(args.dump_every, 1.0, 1)          # the syntax now, before the run
+    return Dump(str(out)[:-3] + SUFFIX[args.dump_format], args.dump_format, args.dump_every)
 
 
 def _finite(v):
@@ -64,7 +77,7 @@ def run_annular(args):
     ds = run_with_checkpoints(cell, mat, args, out)
     write_dataset(ds, out)
     pr = radial_profiles(ds)
-    rec = {"S_w": pr["S_w"], "S_w_err": _finite(pr["S_w_err"]), "mu_wall": pr["mu_wall"],
+    rec = {"dump": None if args.dump_every is None else str(out)[:-3] + _suffix(args), "S_w": pr["S_w"], "S_w_err": _finite(pr["S_w_err"]), "mu_wall": pr["mu_wall"],
            "R": cell.R, "sector": cell.sector, "Ro": pr["Ro_mean"], "P_outer": pr["P_outer"],
            "n_grains": ds.attrs["n_grains"], "steps": ds.attrs["steps"],
            "grain_steps_per_s": ds.attrs["grain_steps_per_s"], "wall_time_s": ds.attrs["wall_time_s"],
@@ -75,6 +88,12 @@ def run_annular(args):
             f"R_o = {rec['Ro']:.2f}, P(R_o) = {rec['P_outer']:.3f}; {rec['n_grains']} grains, {rec['steps']} steps, "
             f"{rec['grain_steps_per_s']:.3g} grain-steps/s -> {out}\n{_steady_line(rec)}")
     emit(args, line, rec)
+
+
+def _suffix(args):
+    from ngf.dem.dump import SUFFIX
+
+    return SUFFIX[args.dump_format]
 
 
 def _steady(ds):
@@ -117,6 +136,7 @@ def run_planar(args):
     rec = {"mu": v("bulk_mu"), "mu_err": v("bulk_mu_err"), "I": v("bulk_I"), "I_err": v("bulk_I_err"),
            "P": v("bulk_P"), "P_err": v("bulk_P_err"), "phi": v("bulk_phi"), "gamma_dot": v("bulk_gamma_dot"),
            "wall_mu": v("wall_mu") if "wall_mu" in ds else None,
+           "dump": None if args.dump_every is None else str(out)[:-3] + _suffix(args),
            "mu_total": v("bulk_mu_total"), "mu_total_err": v("bulk_mu_total_err"),
            "I_total": v("bulk_I_total"), "P_total": v("bulk_P_total"),
            "I_grains": v("bulk_I_grains"), "P_grains": v("bulk_P_grains"),

@@ -359,7 +359,7 @@ def schedule(cell, dt):
 
 def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFAULT_SKIN,
         progress=False, sim=None, threads=1, checkpoint=None, checkpoint_every=60.0, resume=False,
-        control=None):
+        control=None, dump=None):
     """Run the whole protocol (SPEC §5) and return an ``xarray.Dataset``.
 
     Order of work, event by event (an event is a record step, every ``interval`` steps):
@@ -401,6 +401,11 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
         threads the run may use now: the campaign hands it the cores that finished runs
         free; results do not depend on it, to the last bit) and ``control.report(steps,
         total, n_flow)`` (the progress, steps done of the current total).
+    dump : ngf.dem.dump.Dump, optional
+        Append a frame of the grains to its file at every k-th record step (a trajectory for
+        OVITO; :mod:`ngf.dem.dump`); a checkpoint keeps the file's length, and a resumed run
+        cuts it back to that length, so that no frame is missing or repeated.  Reading the
+        state changes nothing in the run.
     """
     from ngf.dem import checkpoint as ck
     from ngf.dem.health import check as check_health
@@ -425,6 +430,8 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
                 "wall0": cell.wall_position(sim.W), "elapsed": 0.0}
         if sch["sample_start"] == 0:
             rec.start()
+    if dump is not None:
+        dump.start(sim, sch["interval"], size=loop.get("dump_bytes") if "sim" in loop else None)
     nf = sim.st.n_flow
     stop_req = ck.StopRequest() if checkpoint is not None else None
     bar = None
@@ -468,6 +475,8 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
                 control.report(sim.step, stop, nf)
             check_health(sim, wall0)      # stop a broken run before it records anything
             rec.record()
+            if dump is not None and dump.due((sim.step - sch["sample_start"]) // iv):
+                dump.write(sim)
             if sim.step == sch["sample_start"]:
                 rec.start()
             elif sim.step > sch["sample_start"]:
@@ -481,7 +490,8 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
                 now = time.perf_counter()
                 if stop_req.requested or now - last_ck >= checkpoint_every:
                     ck.save(checkpoint, key, {"sim": sim, "rec": rec, "stop": stop, "scale": scale,
-                                              "wall0": wall0, "elapsed": loop["elapsed"] + now - t0})
+                                              "wall0": wall0, "elapsed": loop["elapsed"] + now - t0,
+                                              "dump_bytes": None if dump is None else dump.size()})
                     last_ck = now
                 if stop_req.requested:
                     raise KeyboardInterrupt(f"stopped by signal {stop_req.requested}; checkpoint in {checkpoint}")
