@@ -5,7 +5,8 @@ table and its figures need is small.  :func:`export` writes, for one material::
 
     DIR/musurf0p4/result.json     every number of the material's table row and report
                                   section, the arrays its figures draw (calibration
-                                  profiles, residuals, velocity profiles), each run's name,
+                                  profiles and velocity profiles at every THIN-th point,
+                                  the residuals of every fitted point), each run's name,
                                   checksum, cost and transient, ngf's version
     DIR/musurf0p4/campaign.toml   the campaign of this material alone (`ngf reproduce
                                   --campaign` it to recompute its runs)
@@ -31,6 +32,9 @@ from ngf.io import write_text
 FILE = "result.json"
 #: significant digits of the arrays kept in a result file (their errors are at the 1 % level)
 DIGITS = 6
+#: every THIN-th point of the radial and planar profiles is kept for the figures (0.5 d:
+#: the profiles are smoothed over 1 d; the residuals of the calibration keep every point)
+THIN = 5
 
 
 def tag(mu_surf):
@@ -38,9 +42,10 @@ def tag(mu_surf):
     return "musurf" + f"{mu_surf:g}".replace(".", "p")
 
 
-def _arr(a):
-    """An array as a JSON list of ``DIGITS`` significant digits (NaN as null)."""
-    return [float(f"{v:.{DIGITS}g}") if math.isfinite(v) else None for v in np.asarray(a, float).ravel()]
+def _arr(a, every=1):
+    """An array as a JSON list of ``DIGITS`` significant digits (NaN as null), every
+    ``every``-th element."""
+    return [float(f"{v:.{DIGITS}g}") if math.isfinite(v) else None for v in np.asarray(a, float).ravel()[::every]]
 
 
 def _np(a):
@@ -57,11 +62,11 @@ def figure_data(res, ex):
             vb = ds["v_x"].values
             cnt = np.isfinite(vb).sum(axis=0)
             v = np.where(cnt > 0, np.nansum(vb, axis=0) / np.maximum(cnt, 1), np.nan)
-        planar.append({"V": pt["V"], "y": _arr(ds["y"].values), "v_x": _arr(v)})
+        planar.append({"V": pt["V"], "y": _arr(ds["y"].values, THIN), "v_x": _arr(v, THIN)})
     profiles = [{"R": float(p["R"]), "Ro": float(p["Ro"]), "mu_wall": float(p["mu_wall"]),
-                 **{k: _arr(p[k]) for k in ("r", "I", "mu", "I_err", "I_floor")}} for p in ex["profiles"]]
-    radial = [{"R": float(p["R"]), "r": _arr(pr["r"]), "v_theta": _arr(pr["v_theta"]),
-               "v_theta_err": _arr(pr["v_theta_err"])} for p, pr in zip(ex["profiles"], ex["radial"])]
+                 **{k: _arr(p[k], THIN) for k in ("r", "I", "mu", "I_err", "I_floor")}} for p in ex["profiles"]]
+    radial = [{"R": float(p["R"]), "r": _arr(pr["r"], THIN), "v_theta": _arr(pr["v_theta"], THIN),
+               "v_theta_err": _arr(pr["v_theta_err"], THIN)} for p, pr in zip(ex["profiles"], ex["radial"])]
     residuals = [] if cal is None else [
         {"R": float(p["R"]), "rms": p["rms"], "bias": p["bias"], "mu": _arr(p["mu"]), "residual": _arr(p["residual"])}
         for p in cal.per_profile]
@@ -114,7 +119,7 @@ def export(campaign, res, ex, folder, dest):
     doc = {"ngf_version": __version__, "campaign": campaign.to_dict(), "key": _spec_key(campaign),
            "result": res, "runs": run_records(campaign, folder), "figure_data": figure_data(res, ex)}
     write_text(sub / "campaign.toml", campaign.to_toml())
-    write_text(sub / FILE, json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    write_text(sub / FILE, json.dumps(doc, separators=(",", ":"), allow_nan=False) + "\n")
     return sub
 
 
