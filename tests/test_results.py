@@ -190,3 +190,18 @@ def test_figures_for_print_and_numbers_rounded_to_their_errors(study, tmp_path, 
         "0.251 ± 0.007", "1.05 ± 0.08", "0.50 ± 0.15", "123 ± 27")
     html = (out / "report.html").read_text()
     assert "± 0.0" in html and "0.25142399" not in html
+
+
+def test_A_fitted_again_from_a_result_folder(study, two):
+    """The folder keeps the calibration profiles whole: A refitted from them with the
+    material's own local law is the A of the report (without the bootstrap)."""
+    from ngf.calibrate import fit_A
+    from ngf.campaign.analysis import analyse, local_law
+
+    doc = rf.load(study / "results")[0]
+    (res,), (ex,) = analyse(two.only(two.materials[0]), study / "runs")
+    again = rf.refit_A(doc, local_law(doc["result"]["local"]))
+    direct = fit_A(ex["local"], ex["profiles"], I_range=tuple(two.calibration["I_range"]), n_boot=0)
+    assert again.A == pytest.approx(direct.A, rel=1e-4)
+    assert doc["result"]["A"]["A"] == pytest.approx(direct.A, rel=1e-4)
+    assert "A_paper_law" in doc["result"]

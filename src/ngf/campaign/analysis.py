@@ -182,6 +182,28 @@ def spread_about_local(loc, profiles, I_range):
             "mu_s": float(loc.mu_s), "n_points": int(d.size), "per_geometry": rows}
 
 
+def local_rheology_of(mu_surf):
+    """The paper's Table 2 fit of μ_loc for this μ_surf."""
+    from ngf.published import local_rheology
+
+    return local_rheology(mu_surf)
+
+
+def A_with_law(loc, profiles, cal, seed):
+    """A from the same annular profiles with another local law (the paper's Table 2 fit, to
+    tell the planar side of a difference in A from the annular side): ``A``, ``interval``,
+    ``rms_log_I``, or ``message`` if the fit fails."""
+    from ngf.calibrate import fit_A
+    from ngf.errors import ParameterError
+
+    try:
+        r = fit_A(loc, profiles, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
+                  n_boot=cal["n_boot"], seed=seed)
+    except ParameterError as exc:
+        return {"A": None, "message": str(exc)}
+    return {"A": r.A, "interval": list(r.interval), "rms_log_I": r.rms_log_I}
+
+
 def A_against_transient(loc, runs, cal, seed):
     """A from windows of ``cal["transient_window"]`` wall travel starting at each travel of
     ``cal["transients"]``, cut from the blocks every annular run recorded
@@ -299,6 +321,9 @@ def analyse(campaign, folder):
                             "summary": verdict["summary"]}
                 if not np.isfinite(A.A):
                     A = None
+                if paper:
+                    res["A_paper_law"] = A_with_law(local_rheology_of(mat["mu_surf"]), usable, cal,
+                                                    campaign.campaign["seed"])
         if loc is not None and profiles:
             res["spread"] = spread_about_local(loc, profiles, tuple(cal["I_range"]))
             res["A_vs_transient"] = A_against_transient(loc, [ds for _, ds in annular], cal,

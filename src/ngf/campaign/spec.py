@@ -163,8 +163,9 @@ class Campaign:
                         copy.deepcopy(self.annular), copy.deepcopy(self.calibration))
 
     def to_dict(self):
-        return {"campaign": self.campaign, "material": self.materials, "planar": self.planar,
-                "annular": self.annular, "calibration": self.calibration}
+        """The campaign as plain data (a copy: editing it leaves the campaign as it is)."""
+        return copy.deepcopy({"campaign": self.campaign, "material": self.materials, "planar": self.planar,
+                              "annular": self.annular, "calibration": self.calibration})
 
     def to_toml(self):
         return dump_toml(self.to_dict())

@@ -4,9 +4,9 @@ A campaign's DEM runs are large (trajectory blocks, MB each) and live in its cac
 table and its figures need is small.  :func:`export` writes, for one material::
 
     DIR/musurf0p4/result.json     every number of the material's table row and report
-                                  section, the arrays its figures draw (calibration
-                                  profiles and velocity profiles at every THIN-th point,
-                                  the residuals of every fitted point), each run's name,
+                                  section, the arrays its figures draw (the calibration
+                                  profiles and their residuals at every point, the
+                                  velocity profiles at every THIN-th), each run's name,
                                   checksum, cost and transient, ngf's version
     DIR/musurf0p4/campaign.toml   the campaign of this material alone (`ngf reproduce
                                   --campaign` it to recompute its runs)
@@ -32,8 +32,9 @@ from ngf.io import write_text
 FILE = "result.json"
 #: significant digits of the arrays kept in a result file (their errors are at the 1 % level)
 DIGITS = 6
-#: every THIN-th point of the radial and planar profiles is kept for the figures (0.5 d:
-#: the profiles are smoothed over 1 d; the residuals of the calibration keep every point)
+#: every THIN-th point of the velocity profiles is kept for the figures (0.5 d: the profiles
+#: are smoothed over 1 d); the calibration profiles and their residuals keep every point,
+#: so that A can be fitted again from a result folder (refit_A)
 THIN = 5
 
 
@@ -64,13 +65,27 @@ def figure_data(res, ex):
             v = np.where(cnt > 0, np.nansum(vb, axis=0) / np.maximum(cnt, 1), np.nan)
         planar.append({"V": pt["V"], "y": _arr(ds["y"].values, THIN), "v_x": _arr(v, THIN)})
     profiles = [{"R": float(p["R"]), "Ro": float(p["Ro"]), "mu_wall": float(p["mu_wall"]),
-                 **{k: _arr(p[k], THIN) for k in ("r", "I", "mu", "I_err", "I_floor")}} for p in ex["profiles"]]
+                 "n_blocks": int(p["n_blocks"]),
+                 **{k: _arr(p[k]) for k in ("r", "I", "mu", "I_err", "I_floor")}} for p in ex["profiles"]]
     radial = [{"R": float(p["R"]), "r": _arr(pr["r"], THIN), "v_theta": _arr(pr["v_theta"], THIN),
                "v_theta_err": _arr(pr["v_theta_err"], THIN)} for p, pr in zip(ex["profiles"], ex["radial"])]
     residuals = [] if cal is None else [
         {"R": float(p["R"]), "rms": p["rms"], "bias": p["bias"], "mu": _arr(p["mu"]), "residual": _arr(p["residual"])}
         for p in cal.per_profile]
     return {"planar": planar, "profiles": profiles, "radial": radial, "residuals": residuals}
+
+
+def refit_A(doc, local, I_range=None, bc=None):
+    """A fitted again from a result folder's calibration profiles with another local law
+    (:class:`~ngf.rheology.LocalRheology`): the point estimate and the fit's misfit (the
+    folder keeps no bootstrap replicates, so no interval: use the folder's own interval as
+    the error).  Returns a :class:`ngf.calibrate.CalibrationResult`."""
+    from ngf.calibrate import fit_A
+
+    cal = doc["campaign"]["calibration"]
+    profs = as_arrays({"p": doc["figure_data"]["profiles"]})["p"]
+    return fit_A(local, profs, I_range=tuple(I_range or cal["I_range"]), bc=bc or cal["bc"],
+                 A_bounds=tuple(cal["A_bounds"]), n_boot=0)
 
 
 def as_arrays(data):

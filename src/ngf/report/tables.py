@@ -36,6 +36,9 @@ def table2_rows(results):
             if k == "A" and ok is False and interval[0] is not None:
                 ok = interval[0] <= paper["A"] <= interval[1]
             row["agree_" + k] = ok
+        pl = res.get("A_paper_law") or {}
+        row["A_paper_law"] = pl.get("A")
+        row["A_paper_law_low"], row["A_paper_law_high"] = (pl.get("interval") or [None, None])[:2]
         sp = res.get("spread") or {}
         row["spread_rms"] = sp.get("rms")
         row["spread_over_mu_s"] = sp.get("rms_over_mu_s")
@@ -103,10 +106,16 @@ def extra_tables(results):
     rows = table2_rows(results)
     out = ["Agreement with the paper's Table 2 (|Δμ_s| ≤ 0.01, |Δμ_0| ≤ 0.01, |Δb| ≤ 0.15, "
            "|ΔA| ≤ 0.15 or the paper's A inside our interval):", "",
-           "| μ_surf | μ_s | μ_0 | b | A |", "|---|---|---|---|---|"]
+           "| μ_surf | μ_s | μ_0 | b | A | A with the paper's μ_loc (same annuli) | the paper's A inside it |",
+           "|---|---|---|---|---|---|---|"]
     for r in rows:
+        pl = "–" if r["A_paper_law"] is None else (
+            f"{r['A_paper_law']:.2f} [{r['A_paper_law_low']:.2f}, {r['A_paper_law_high']:.2f}]"
+            if r["A_paper_law_low"] is not None else f"{r['A_paper_law']:.2f}")
+        inside = None if r["A_paper_law_low"] is None or r["paper_A"] is None else (
+            r["A_paper_law_low"] <= r["paper_A"] <= r["A_paper_law_high"])
         out.append(f"| {r['mu_surf']:g} | {_yes(r['agree_mu_s'])} | {_yes(r['agree_mu0'])} | {_yes(r['agree_b'])} | "
-                   f"{_yes(r['agree_A'])} |")
+                   f"{_yes(r['agree_A'])} | {pl} | {_yes(inside)} |")
     out += ["", "Transients: the wall travel at which each run's window began (extended while its "
             "stationarity test failed), and whether the window passed the test:", "",
             "| μ_surf | run | window from travel | extensions | steady |", "|---|---|---|---|---|"]
