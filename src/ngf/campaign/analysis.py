@@ -218,10 +218,10 @@ def A_against_transient(loc, runs, cal, seed):
     from ngf.measure.blocks import all_blocks, block_start_travel, window_of
 
     out = []
+    starts_of = [block_start_travel(all_blocks(ds)) for ds in runs] if cal.get("transients") else []
     for T in cal.get("transients", []):
         wins = []
-        for ds in runs:
-            starts = block_start_travel(all_blocks(ds))
+        for ds, starts in zip(runs, starts_of):
             length = float(ds.attrs["cell_travel_average"]) / int(ds.attrs["cell_n_blocks"])
             k = int(np.argmin(np.abs(starts - T)))
             n = max(1, int(round(cal["transient_window"] / length)))

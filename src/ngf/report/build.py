@@ -35,7 +35,7 @@ def write_report(meta, folder, results, data, snapshots=()):
     figdir = folder / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
     rows = table2_rows(results)
-    tables = to_markdown(rows).rstrip("\n") + "\n\n" + extra_tables(results)
+    tables = to_markdown(rows).rstrip("\n") + "\n\n" + extra_tables(results, rows)
     out = {"table2.csv": write_text(folder / "table2.csv", to_csv(rows)),
            "table2.md": write_text(folder / "table2.md", tables.rstrip("\n") + "\n\n"
                                    + stress_note(meta["calibration"]) + "\n\n"

@@ -100,10 +100,11 @@ def _yes(v):
     return "–" if v is None else ("yes" if v else "**no**")
 
 
-def extra_tables(results):
+def extra_tables(results, rows=None):
     """Markdown: agreement with the paper row by row, the transient each run needed, A against
-    the transient, and the spread of the annuli about the local law."""
-    rows = table2_rows(results)
+    the transient, and the spread of the annuli about the local law (``rows``: the
+    :func:`table2_rows` of ``results`` when the caller has them)."""
+    rows = table2_rows(results) if rows is None else rows
     out = ["Agreement with the paper's Table 2 (|Δμ_s| ≤ 0.01, |Δμ_0| ≤ 0.01, |Δb| ≤ 0.15, "
            "|ΔA| ≤ 0.15 or the paper's A inside our interval):", "",
            "| μ_surf | μ_s | μ_0 | b | A | A with the paper's μ_loc (same annuli) | the paper's A inside it |",
