@@ -106,7 +106,7 @@ def parse_every(value, dt, interval):
         raise ParameterError(f"dump_every = {value!r}: expected a time (e.g. 10) or a number of steps "
                              "(e.g. 5000steps)") from None
     if not (steps > 0 and np.isfinite(steps)):
-        raise ParameterError(f"dump_every = {value!r}: must be positive")
+        raise ParameterError(f"dump_every = {value!r}: allowed range is (0, inf) (a time, or a number of steps)")
     k = max(1, int(round(steps / interval)))
     return k, k * interval
 
