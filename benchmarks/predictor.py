@@ -4,9 +4,9 @@
 
 Takes a dense sheared planar cell (gap 50, default width 20: about 1,000 grains, 2,600 list
 pairs), keeps four snapshots of it a few thousand steps apart (four different patterns of
-touching pairs) and times one force evaluation (``contact.block_forces``, both kernels) on the
+touching pairs) and times one force evaluation (``blocks.block_forces``, both kernels) on the
 same frozen arrays (the row kernel, the compact kernel, and the row loop of
-``contact.list_forces`` without its per-pair force stores):
+``pairs.list_forces`` without its per-pair force stores):
 
 * one snapshot, over and over;
 * four copies of one snapshot in turn (four times the memory, the same branch pattern);
@@ -28,13 +28,13 @@ import time
 import numba as nb
 import numpy as np
 
-from ngf.dem.contact import list_rows
+from ngf.dem.pairs import list_rows
 
 
 @nb.njit(cache=True)
 def rows_without_stores(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft, fx, fy,
                         tq, p):
-    """contact.list_forces without the per-pair F_n, F_t stores (timing only)."""
+    """pairs.list_forces without the per-pair F_n, F_t stores (timing only)."""
     return list_rows(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft, fx, fy, tq,
                      p, False)
 
@@ -46,7 +46,7 @@ def main():
     a = ap.parse_args()
 
     from ngf.benchmark import make_cell, prepare
-    from ngf.dem.contact import block_forces
+    from ngf.dem.blocks import block_forces
     from ngf.material import Material
 
     sim = prepare(make_cell("planar", gap=50.0, width=a.width), Material(), warmup=1.0,

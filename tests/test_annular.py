@@ -6,7 +6,7 @@ import pytest
 
 from ngf.dem import AnnularCell, PlanarCell
 from ngf.dem.cells.annular import wrap_sector
-from ngf.dem.contact import all_pairs_forces, pair_forces
+from ngf.dem.pairs import all_pairs_forces, list_forces
 from ngf.dem.run import Simulation
 from ngf.material import Material
 from ngf.measure.profiles import grain_stress, radial_sums, strip_profiles
@@ -30,8 +30,8 @@ def forces(sim):
     st, nl = sim.st, sim.nl
     fx, fy, tq = np.zeros(st.n), np.zeros(st.n), np.zeros(st.n)
     h = np.zeros_like(nl.hist)
-    pair_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, st.inv_m, nl.start, nl.nbr, nl.img, h,
-                nl.fn, nl.ft, fx, fy, tq, sim.p)
+    list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,
+                h, nl.fn, nl.ft, fx, fy, tq, sim.p)
     return fx, fy, tq
 
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ngf.dem.contact import all_pairs_forces, pair_forces
+from ngf.dem.pairs import all_pairs_forces, list_forces
 from ngf.dem.state import place_without_overlap
 from ngf.material import Material
 
@@ -95,8 +95,8 @@ def test_neighbor_list_forces_equal_all_pairs_forces(sim_factory):
     all_pairs_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, st.inv_m, st.body, hist, fx, fy, tq, sim.p)
     gx, gy, gt = np.zeros(n), np.zeros(n), np.zeros(n)
     h = np.zeros_like(nl.hist)
-    pair_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, st.inv_m, nl.start, nl.nbr, nl.img, h,
-                nl.fn, nl.ft, gx, gy, gt, sim.p)
+    list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,
+                h, nl.fn, nl.ft, gx, gy, gt, sim.p)
     assert np.max(np.abs(fx)) > 10
     np.testing.assert_allclose(gx, fx, rtol=0, atol=1e-9)
     np.testing.assert_allclose(gy, fy, rtol=0, atol=1e-9)

@@ -5,7 +5,7 @@ import shutil
 from numba.core.registry import CPUDispatcher
 
 import ngf._kernel_cache as kc
-from ngf.dem import contact, integrators, neighbors, state, walls
+from ngf.dem import blocks, contact, integrators, neighbors, pairs, state, walls
 from ngf.dem.cells import annular
 from ngf.measure import profiles
 
@@ -14,7 +14,7 @@ def test_every_kernel_caches_in_the_folder_of_its_source_version():
     folder = kc.cache_dir()
     assert os.path.basename(folder) == f"kernels-{kc.kernel_tag()}"
     n = 0
-    for mod in (contact, integrators, neighbors, state, walls, annular, profiles):
+    for mod in (blocks, contact, integrators, neighbors, pairs, state, walls, annular, profiles):
         for obj in vars(mod).values():
             if isinstance(obj, CPUDispatcher) and obj.__module__ == mod.__name__:
                 assert obj._cache._impl.locator._cache_path.startswith(folder), obj

@@ -91,7 +91,7 @@ def test_sorting_renumbers_consistently():
 
 def test_one_block_is_the_plain_list_kernel():
     """block_forces with one block gives list_forces' numbers exactly."""
-    from ngf.dem.contact import list_forces
+    from ngf.dem.pairs import list_forces
 
     cell = AnnularCell(R=10.0, sector=0.25, V=1.0)
     sim = Simulation(cell, Material(mu_surf=0.4), seed=3, sort=True)

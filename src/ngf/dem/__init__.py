@@ -5,7 +5,7 @@ Public names: :class:`PlanarCell`, :class:`AnnularCell`, :func:`run`, :class:`Si
 from ngf._kernel_cache import kernel_cache
 
 with kernel_cache():        # every kernel module of the engine is imported here (see ngf._kernel_cache)
-    from ngf.dem import contact, integrators, neighbors, state, walls  # noqa: F401
+    from ngf.dem import blocks, contact, integrators, neighbors, pairs, state, walls  # noqa: F401
     from ngf.dem.cells.annular import TABLE1, AnnularCell  # noqa: F401
     from ngf.dem.cells.planar import PlanarCell  # noqa: F401
     from ngf.dem.run import Simulation, run, schedule  # noqa: F401

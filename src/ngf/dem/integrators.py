@@ -22,7 +22,7 @@ the step.  Counts returned are whole steps completed.
 
 :func:`advance_threaded` is the same loop with threads (``numba.prange`` over grains and
 over the rows of the list): it gives the same numbers, bit for bit, whatever the number of
-threads, and the same as :func:`advance` (see :func:`ngf.dem.contact.block_forces_threaded`).
+threads, and the same as :func:`advance` (see :func:`ngf.dem.blocks.block_forces_threaded`).
 
 Accumulator array ``acc``: acc[0] += 1 per step, acc[1 + k] += W[W_F1X + k]
 (wall loads), acc[ACC_NC] += number of touching pairs.
@@ -31,8 +31,8 @@ from __future__ import annotations
 
 import numba as nb
 
-from ngf.dem.contact import (P_DT, P_GEOM, P_GX, P_GY, P_SKIN, block_forces, gather_cross,
-                             worker_blocks)
+from ngf.dem.blocks import block_forces, gather_cross, worker_blocks
+from ngf.dem.contact import P_DT, P_GEOM, P_GX, P_GY, P_SKIN
 from ngf.dem.walls import W_F1X, move_walls, wall_loads
 from ngf.dem.workshare import COUNT, reset
 
@@ -181,7 +181,7 @@ def advance(integ, nsteps, start_at_forces,
     """Advance the state by up to ``nsteps`` steps. Returns (steps_done, status).
 
     ``bs, cstart, colpos, col, row, tl, racc, compact``: the blocks and the kernel choice of
-    :func:`ngf.dem.contact.block_forces`.  With ``compact``, the per-pair F_n, F_t (``fn, ft``)
+    :func:`ngf.dem.blocks.block_forces`.  With ``compact``, the per-pair F_n, F_t (``fn, ft``)
     are written in the last step of the call only (the state a caller sees); nothing in the
     step reads them.  Except in the last step, the kick (correction) of a step and the drift
     (prediction) of the next, with its displacement check, are one pass over the grains.

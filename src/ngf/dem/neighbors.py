@@ -20,7 +20,8 @@ import math
 import numba as nb
 import numpy as np
 
-from ngf.dem.contact import GEOM_PLANAR, P_COS, P_G0, P_G1, P_GEOM, P_L, P_SIN
+from ngf.dem.contact import damping
+from ngf.periodic import GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN
 
 
 @nb.njit(cache=True, inline="always")
@@ -268,8 +269,6 @@ def _pair_data(a0, a1, old_start, old_nbr, old_hist, start, nbr, hist, perm, rad
     r_a + r_b and g_n(m_eff).  ``row``: the row of each pair (the flat pass of the compact
     kernel).
     """
-    g0 = p[P_G0]
-    g1 = p[P_G1]
     for a in range(a0, a1):
         oa = perm[a]
         ra = rad[a]
@@ -286,7 +285,7 @@ def _pair_data(a0, a1, old_start, old_nbr, old_hist, start, nbr, hist, perm, rad
                     break
             hist[k] = h
             rsum[k] = ra + rad[b]
-            gnp[k] = g0 + g1 * math.sqrt(1.0 / (ima + inv_m[b]))
+            gnp[k] = damping(ima, inv_m[b], p)
             row[k] = a
 
 
@@ -444,18 +443,6 @@ def spatial_keys_threaded(x, y, nf, h):
     return keys
 
 
-@nb.njit(cache=True)
-def max_displacement2(x, y, xref, yref):
-    m = 0.0
-    for i in range(x.shape[0]):
-        dx = x[i] - xref[i]
-        dy = y[i] - yref[i]
-        d2 = dx * dx + dy * dy
-        if d2 > m:
-            m = d2
-    return m
-
-
 class NeighborList:
     """Verlet list buffers, their growth, and history carry-over.
 
@@ -463,7 +450,7 @@ class NeighborList:
     ``rsum, gn`` per-pair constants (r_a + r_b, damping g_n); ``row`` the row of each pair;
     ``bs, cstart, colpos`` the blocks of grains and the slots of the pairs that cross them
     (:func:`cross_index`) and ``tl, racc`` scratch of the compact kernel
-    (:func:`ngf.dem.contact.block_pairs`); ``xref, yref`` the positions at the last build;
+    (:func:`ngf.dem.pairs.block_pairs`); ``xref, yref`` the positions at the last build;
     ``builds`` counts rebuilds.
     """
 
@@ -504,7 +491,7 @@ class NeighborList:
         ``inv_m``: the inverse masses (for the per-pair constants ``rsum, gn``).  ``perm``:
         the grains were renumbered since the last build (new i = old perm[i]); history is
         carried by the old numbers.  ``blocks``: block boundaries (grain numbers, from 0 to
-        n) for :func:`ngf.dem.contact.block_forces`; also build the slots of crossing pairs.
+        n) for :func:`ngf.dem.blocks.block_forces`; also build the slots of crossing pairs.
         ``threads`` > 1: build with threads (:func:`build_verlet_list_threaded`,
         :func:`pair_data_threaded`; the same arrays).
         """
@@ -553,5 +540,3 @@ class NeighborList:
         self.xref[:] = x
         self.yref[:] = y
 
-    def needs_rebuild(self, x, y):
-        return max_displacement2(x, y, self.xref, self.yref) > (0.5 * self.skin) ** 2

@@ -48,9 +48,9 @@ AUTO_THREADS_MIN_GRAINS = 8000
 SORT_SPACING = 1.0
 #: sort=None sorts cells of at least this many flowing grains (smaller ones fit in cache)
 SORT_MIN_GRAINS = 2000
-#: grains per block of the force kernel (ngf.dem.contact.block_forces); one block below
+#: grains per block of the force kernel (ngf.dem.blocks.block_forces); one block below
 BLOCK_GRAINS = 1024
-#: compact=None uses the branch-free kernel (ngf.dem.contact.block_pairs) from this many
+#: compact=None uses the branch-free kernel (ngf.dem.pairs.block_pairs) from this many
 #: grains; below, the row kernel is faster (the branch predictor learns a small list's
 #: pattern of contacts); both give the same numbers
 COMPACT_MIN_GRAINS = 3000
@@ -214,13 +214,13 @@ class Simulation:
 
     def _prime_forces(self):
         """Forces (and accelerations) of the initial state, without moving."""
-        from ngf.dem.contact import pair_forces
+        from ngf.dem.pairs import list_forces
         from ngf.dem.walls import wall_loads
 
         st, nl = self.st, self.nl
         hist = nl.hist.copy()  # the priming evaluation must not advance the history
-        pair_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, st.inv_m, nl.start, nl.nbr, nl.img,
-                    hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, self.p)
+        list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum,
+                    nl.gn, hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, self.p)
         wall_loads(self.cell.geom, st.x, st.y, st.fx, st.fy, st.ranges, self.W)
         flow = st.body == 0
         st.ax[:] = st.fx * st.inv_m + np.where(flow, self.p[P_GX], 0.0)
@@ -229,7 +229,7 @@ class Simulation:
 
     def compute_forces(self):
         """One force evaluation at the current state, as a step does it (updates history)."""
-        from ngf.dem.contact import block_forces, block_forces_threaded
+        from ngf.dem.blocks import block_forces, block_forces_threaded
 
         st, nl = self.st, self.nl
         args = (st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from ngf.dem.contact import image_of
+from ngf.periodic import image_of
 
 
 @dataclass

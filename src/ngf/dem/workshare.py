@@ -1,7 +1,7 @@
 """Sharing the blocks of a step among threads: each thread its own run of blocks, then stealing.
 
 The blocks of the force loop are independent (each writes only its own grains, pairs and
-slots, see :func:`ngf.dem.contact.block_rows`), so the numbers do not depend on which thread
+slots, see :func:`ngf.dem.pairs.block_rows`), so the numbers do not depend on which thread
 computes a block, only the time does.  A static split leaves one thread waiting whenever the
 other's half costs more: in the annulus the inner blocks, with more touching pairs, cost
 ~20 % more than the outer ones, and a core that the host slows for a while holds up the
