@@ -26,6 +26,17 @@ from ngf.dem.integrators import _constants, _gear_correct, _gear_predict, _verle
 
 
 @nb.njit
+def over_skin(x, y, xref, yref, lim2):
+    """The list check of every grain (timing only)."""
+    for i in range(x.shape[0]):
+        dx = x[i] - xref[i]
+        dy = y[i] - yref[i]
+        if dx * dx + dy * dy > lim2:
+            return True
+    return False
+
+
+@nb.njit
 def integration_only(integ, nsteps, nf, p, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
                      inv_m, inv_i):
     """The integration loops of one step of advance(), without forces (timing only)."""
@@ -68,7 +79,6 @@ def main():
 
     from ngf.benchmark import make_cell, prepare, set_integrator
     from ngf.dem.contact import P_GEOM
-    from ngf.dem.integrators import _over_skin
     from ngf.dem.output import RunRecorder
     from ngf.dem.run import schedule
     from ngf.dem.walls import move_walls, wall_loads
@@ -103,7 +113,7 @@ def main():
                                         s2.wp, 0.0),
                              wall_loads(geom, st2.x, st2.y, st2.fx, st2.fy, st2.ranges, W)), rep)
     lim2 = (0.5 * s2.skin) ** 2
-    t_check = timed(lambda: _over_skin(st2.x, st2.y, nl2.xref, nl2.yref, lim2), rep)
+    t_check = timed(lambda: over_skin(st2.x, st2.y, nl2.xref, nl2.yref, lim2), rep)
     t_build = timed(lambda: s2.rebuild(), 20)
     rec = RunRecorder(s2, schedule(s2.cell, s2.dt))
     rec.record()

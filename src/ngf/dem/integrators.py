@@ -20,18 +20,25 @@ rebuilds the list and calls again with ``start_at_forces=True``, which resumes
 that step at 5.  The result is the same as if the list had been rebuilt inside
 the step.  Counts returned are whole steps completed.
 
-:func:`advance_threaded` is the same loop with threads (``numba.prange`` over grains and
-over the rows of the list): it gives the same numbers, bit for bit, whatever the number of
-threads, and the same as :func:`advance` (see :func:`ngf.dem.blocks.block_forces_threaded`).
+The loop is written once.  Its phases — :func:`_open` (1–2), :func:`_forces` (5),
+:func:`_close` (the reactions left in slots by earlier blocks, 7, and inside a call already
+1–2 of the next step) — are each compiled twice from one source (:func:`_twice`): serially,
+where ``numba.prange`` is a plain loop, and with threads (``parallel=True``); ``advance(threaded,
+…)`` calls one set or the other.  Every grain goes through the same operations either way, so
+the numbers are the same, bit for bit, whatever the number of threads (the blocks of
+:mod:`ngf.dem.blocks` make the force sums independent of the threads).  Step 6 (wall loads)
+reads only the wall grains' forces, so it runs after the flowing grains' kick of step 7.
 
 Accumulator array ``acc``: acc[0] += 1 per step, acc[1 + k] += W[W_F1X + k]
 (wall loads), acc[ACC_NC] += number of touching pairs.
 """
 from __future__ import annotations
 
+import types
+
 import numba as nb
 
-from ngf.dem.blocks import block_forces, gather_cross, worker_blocks
+from ngf.dem.blocks import gather_cross, worker_blocks
 from ngf.dem.contact import P_DT, P_GEOM, P_GX, P_GY, P_SKIN
 from ngf.dem.walls import W_F1X, move_walls, wall_loads
 from ngf.dem.workshare import COUNT, reset
@@ -51,16 +58,6 @@ G0 = 1.0 / 6.0
 G1 = 5.0 / 6.0
 G2 = 1.0
 G3 = 1.0 / 3.0
-
-
-@nb.njit(cache=True)
-def _over_skin(x, y, xref, yref, lim2):
-    for i in range(x.shape[0]):
-        dx = x[i] - xref[i]
-        dy = y[i] - yref[i]
-        if dx * dx + dy * dy > lim2:
-            return True
-    return False
 
 
 @nb.njit(cache=True, inline="always")
@@ -132,151 +129,146 @@ def _constants(p):
             (0.5 * p[P_SKIN]) ** 2, p[P_GX], p[P_GY])
 
 
-@nb.njit(cache=True)
-def _over_skin_from(x, y, xref, yref, lim2, lo):
-    for i in range(lo, x.shape[0]):
-        dx = x[i] - xref[i]
-        dy = y[i] - yref[i]
-        if dx * dx + dy * dy > lim2:
-            return True
-    return False
+def _twice(f):
+    """Compile the phase ``f`` twice: serially (``<name>_serial``, where ``prange`` is a plain
+    loop) and with threads (``<name>_threaded``, ``parallel=True``).  Each is its own function
+    object, named apart: numba's cache key does not include the compile flags, so two
+    dispatchers of one function object would share a cache entry."""
+    out = []
+    for parallel, tag in ((False, "serial"), (True, "threaded")):
+        g = types.FunctionType(f.__code__, f.__globals__, f"{f.__name__}_{tag}", f.__defaults__)
+        g.__qualname__ = g.__name__
+        g.__doc__ = f.__doc__
+        out.append(nb.njit(cache=True, parallel=parallel)(g))
+    return out
 
 
-@nb.njit(cache=True)
-def _kick_drift(nf, hdt, dt, gx, gy, x, y, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i,
-                xref, yref, lim2):
-    """The kick of this step and the drift of the next in one pass; returns the number of
-    flowing grains past skin/2 (the same operations per grain as the two passes)."""
+def _open(nf, integ, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, xref, yref):
+    """Steps 1–2 of every flowing grain (verlet: half kick and drift; gear3: prediction);
+    returns how many are now farther than skin/2 from where the list was built.  ``kc``: the
+    step's constants (:func:`_constants`)."""
+    dt, hdt, dt2, dt3, c0, c1, c3, lim2, gx, gy = kc
     over = 0
-    for i in range(nf):
-        _verlet_kick(i, hdt, gx, gy, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i)
-        _verlet_drift(i, hdt, dt, x, y, vx, vy, w, ax, ay, aw)
+    for i in nb.prange(nf):
+        if integ == VERLET:
+            _verlet_drift(i, hdt, dt, x, y, vx, vy, w, ax, ay, aw)
+        else:
+            _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw)
         ddx = x[i] - xref[i]
         ddy = y[i] - yref[i]
-        over += ddx * ddx + ddy * ddy > lim2
+        if ddx * ddx + ddy * ddy > lim2:
+            over += 1
     return over
 
 
-@nb.njit(cache=True)
-def _correct_predict(nf, c0, c1, c3, gx, gy, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by,
-                     bw, fx, fy, tq, inv_m, inv_i, xref, yref, lim2):
-    """The correction of this step and the prediction of the next in one pass (gear3)."""
+def _forces(more, compact, ctr, bs, x, y, vx, vy, w, rad, start, row, nbr, img, rsum, gnp, hist,
+            fn, ft, fx, fy, tq, geom, p, colpos, col, tl, racc):
+    """Step 5: every block of rows, shared among the ``ctr.shape[0]`` workers
+    (:func:`ngf.dem.blocks.worker_blocks`); the per-pair F_n, F_t are written only when the
+    call ends after this step (``not more``).  Returns the number of touching pairs."""
+    nblk = bs.shape[0] - 1
+    nw = ctr.shape[0]
+    reset(ctr)
+    if more:
+        for t in nb.prange(nw):
+            ctr[t, COUNT] = worker_blocks(t, nblk, ctr, compact, False, bs, x, y, vx, vy, w, rad,
+                                          start, row, nbr, img, rsum, gnp, hist, fn, ft, fx, fy,
+                                          tq, geom, p, colpos, col, tl, racc)
+    else:
+        for t in nb.prange(nw):
+            ctr[t, COUNT] = worker_blocks(t, nblk, ctr, compact, True, bs, x, y, vx, vy, w, rad,
+                                          start, row, nbr, img, rsum, gnp, hist, fn, ft, fx, fy,
+                                          tq, geom, p, colpos, col, tl, racc)
+    nc = 0
+    for t in range(nw):
+        nc += ctr[t, COUNT]
+    return nc
+
+
+def _close(nf, integ, more, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq, inv_m,
+           inv_i, xref, yref, cstart, col):
+    """Steps 7 and the next 1–2: add to every grain the reactions that rows of earlier blocks
+    left in its slots (none with one block); then, for every flowing grain, the closing half
+    kick (verlet) or the correction (gear3) and — if the call goes on (``more``) — already the
+    next step's opening, as :func:`_open`.  Returns how many flowing grains that moved past
+    skin/2.
+
+    Measured serially (600 grains, 15 Dec): the reactions fused into the kick loop made it
+    3–4× slower (the loop no longer vectorises), and the helpers called through one more inlined
+    helper 12–30× slower (numba then calls them instead of inlining them): hence two loops, and
+    the helpers called here directly."""
+    dt, hdt, dt2, dt3, c0, c1, c3, lim2, gx, gy = kc
     over = 0
-    for i in range(nf):
-        _gear_correct(i, c0, c1, c3, gx, gy, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
-                      inv_m, inv_i)
-        _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw)
-        ddx = x[i] - xref[i]
-        ddy = y[i] - yref[i]
-        over += ddx * ddx + ddy * ddy > lim2
+    if cstart[x.shape[0]] > 0:
+        for i in nb.prange(x.shape[0]):
+            gather_cross(i, cstart, col, fx, fy, tq)
+    for i in nb.prange(nf):
+        if integ == VERLET:
+            _verlet_kick(i, hdt, gx, gy, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i)
+            if more:
+                _verlet_drift(i, hdt, dt, x, y, vx, vy, w, ax, ay, aw)
+        else:
+            _gear_correct(i, c0, c1, c3, gx, gy, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx,
+                          fy, tq, inv_m, inv_i)
+            if more:
+                _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw)
+        if more:
+            ddx = x[i] - xref[i]
+            ddy = y[i] - yref[i]
+            if ddx * ddx + ddy * ddy > lim2:
+                over += 1
     return over
 
 
+_open_serial, _open_threaded = _twice(_open)
+_forces_serial, _forces_threaded = _twice(_forces)
+_close_serial, _close_threaded = _twice(_close)
+
+
 @nb.njit(cache=True)
-def advance(integ, nsteps, start_at_forces,
+def advance(threaded, integ, nsteps, start_at_forces,
             x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
             rad, inv_m, inv_i, ranges,
             start, nbr, img, rsum, gnp, hist, fn, ft, xref, yref,
-            p, W, wp, acc, bs, cstart, colpos, col, row, tl, racc, compact):
-    """Advance the state by up to ``nsteps`` steps. Returns (steps_done, status).
+            p, W, wp, acc, bs, cstart, colpos, col, row, tl, racc, compact, ctr):
+    """Advance the state by up to ``nsteps`` steps.  Returns (steps_done, status).
 
+    The order of work of the module docstring, one phase a compiled function: (1–2)
+    :func:`_open` the flowing grains — unless the last step of this call already did it in its
+    closing pass; (3) move the walls; (4) the list check: return REBUILD if a grain moved past
+    skin/2; (5) :func:`_forces`; (6–7) :func:`_close` every grain: the reactions from earlier
+    blocks, the closing kick or correction and, but in the call's last step, the next step's
+    opening with its list check; the wall loads (of the wall grains' forces, which (6–7)
+    completes; the flowing grains' kick does not touch them); (8) the accumulators.
+
+    ``threaded``: the phases with threads (``numba.prange`` over the workers and the grains)
+    or serially — the same phases, compiled twice (:func:`_twice`), so the numbers are the
+    same, bit for bit, whatever the number of threads and whoever computes a block.
     ``bs, cstart, colpos, col, row, tl, racc, compact``: the blocks and the kernel choice of
-    :func:`ngf.dem.blocks.block_forces`.  With ``compact``, the per-pair F_n, F_t (``fn, ft``)
-    are written in the last step of the call only (the state a caller sees); nothing in the
-    step reads them.  Except in the last step, the kick (correction) of a step and the drift
-    (prediction) of the next, with its displacement check, are one pass over the grains.
+    :func:`ngf.dem.blocks.block_forces`; ``ctr``: the work-sharing counters, one row per worker
+    (:func:`ngf.dem.workshare.counters`; a single worker takes every block in order).  With
+    ``compact`` the per-pair F_n, F_t (``fn, ft``) are written in the last step of the call
+    only (the state a caller sees); nothing in the step reads them.
     """
-    dt, hdt, dt2, dt3, c0, c1, c3, lim2, gx, gy = _constants(p)
-    geom = int(p[P_GEOM])
-    nf = ranges[0]
-    done = 0
-    resume = start_at_forces
-    drifted = False     # the drift (prediction) of this step was done with the last kick
-    over = 0
-    for _ in range(nsteps):
-        if not resume:
-            if not drifted:
-                if integ == VERLET:
-                    for i in range(nf):
-                        _verlet_drift(i, hdt, dt, x, y, vx, vy, w, ax, ay, aw)
-                else:
-                    for i in range(nf):
-                        _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw)
-            move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt)
-            if drifted:
-                if over > 0 or _over_skin_from(x, y, xref, yref, lim2, nf):
-                    return done, REBUILD
-            elif _over_skin(x, y, xref, yref, lim2):
-                return done, REBUILD
-        resume = False
-        more = done + 1 < nsteps
-        nc = block_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft,
-                          fx, fy, tq, p, bs, cstart, colpos, col, row, tl, racc, compact,
-                          not more)
-        wall_loads(geom, x, y, fx, fy, ranges, W)
-        drifted = more
-        if integ == VERLET:
-            if more:
-                over = _kick_drift(nf, hdt, dt, gx, gy, x, y, vx, vy, w, ax, ay, aw, fx, fy, tq,
-                                   inv_m, inv_i, xref, yref, lim2)
-            else:
-                for i in range(nf):
-                    _verlet_kick(i, hdt, gx, gy, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i)
-        else:
-            if more:
-                over = _correct_predict(nf, c0, c1, c3, gx, gy, dt, dt2, dt3, x, y, vx, vy, w, ax,
-                                        ay, aw, bx, by, bw, fx, fy, tq, inv_m, inv_i, xref, yref,
-                                        lim2)
-            else:
-                for i in range(nf):
-                    _gear_correct(i, c0, c1, c3, gx, gy, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
-                                  fx, fy, tq, inv_m, inv_i)
-        acc[0] += 1.0
-        for k in range(N_ACC_LOADS):
-            acc[1 + k] += W[W_F1X + k]
-        acc[ACC_NC] += nc
-        done += 1
-    return done, DONE
-
-
-@nb.njit(cache=True, parallel=True)
-def advance_threaded(integ, nsteps, start_at_forces,
-                     x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
-                     rad, inv_m, inv_i, ranges,
-                     start, nbr, img, rsum, gnp, hist, fn, ft, xref, yref,
-                     p, W, wp, acc, bs, cstart, colpos, col, row, tl, racc, compact, ctr):
-    """:func:`advance` with threads (the same arguments and numbers, and ``ctr``).
-
-    Two parallel regions per step: (1) the blocks of rows, shared among ``ctr.shape[0]``
-    workers by :mod:`ngf.dem.workshare` (each its own run of blocks, then stealing from the
-    others' runs); (2) per grain: the reactions from earlier blocks, the kick or correction,
-    and already the drift or prediction of the next step with its displacement check.
-    Every grain goes through the same operations as in :func:`advance`, so the numbers are
-    the same, bit for bit, whatever the number of threads and whoever computes a block.
-    """
-    dt, hdt, dt2, dt3, c0, c1, c3, lim2, gx, gy = _constants(p)
+    kc = _constants(p)
+    dt = kc[0]
+    lim2 = kc[7]
     geom = int(p[P_GEOM])
     n = x.shape[0]
     nf = ranges[0]
-    nblk = bs.shape[0] - 1
-    nw = ctr.shape[0]
     done = 0
     resume = start_at_forces
-    drifted = False
+    opened = False      # steps 1-2 of this step were done by the last step's closing pass
     over = 0
     for _ in range(nsteps):
         if not resume:
-            if not drifted:
-                over = 0
-                for i in nb.prange(nf):
-                    if integ == VERLET:
-                        _verlet_drift(i, hdt, dt, x, y, vx, vy, w, ax, ay, aw)
-                    else:
-                        _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw)
-                    ddx = x[i] - xref[i]
-                    ddy = y[i] - yref[i]
-                    if ddx * ddx + ddy * ddy > lim2:
-                        over += 1
+            if not opened:
+                if threaded:
+                    over = _open_threaded(nf, integ, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
+                                          xref, yref)
+                else:
+                    over = _open_serial(nf, integ, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
+                                        xref, yref)
             move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt)
             if over == 0:
                 for i in range(nf, n):
@@ -287,42 +279,20 @@ def advance_threaded(integ, nsteps, start_at_forces,
             if over > 0:
                 return done, REBUILD
         resume = False
-        # (1) blocks of rows, shared by the workers (ngf.dem.workshare)
         more = done + 1 < nsteps
-        reset(ctr)
-        if more:
-            for t in nb.prange(nw):
-                ctr[t, COUNT] = worker_blocks(t, nblk, ctr, compact, False, bs, x, y, vx, vy, w,
-                                              rad, start, row, nbr, img, rsum, gnp, hist, fn, ft,
-                                              fx, fy, tq, geom, p, colpos, col, tl, racc)
+        if threaded:
+            nc = _forces_threaded(more, compact, ctr, bs, x, y, vx, vy, w, rad, start, row, nbr,
+                                  img, rsum, gnp, hist, fn, ft, fx, fy, tq, geom, p, colpos, col,
+                                  tl, racc)
+            over = _close_threaded(nf, integ, more, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
+                                   fx, fy, tq, inv_m, inv_i, xref, yref, cstart, col)
         else:
-            for t in nb.prange(nw):
-                ctr[t, COUNT] = worker_blocks(t, nblk, ctr, compact, True, bs, x, y, vx, vy, w,
-                                              rad, start, row, nbr, img, rsum, gnp, hist, fn, ft,
-                                              fx, fy, tq, geom, p, colpos, col, tl, racc)
-        nc = 0
-        for t in range(nw):
-            nc += ctr[t, COUNT]
-        # (2) per grain: reactions from earlier blocks, integration, next drift
-        over = 0
-        for i in nb.prange(n):
-            gather_cross(i, cstart, col, fx, fy, tq)
-            if i < nf:
-                if integ == VERLET:
-                    _verlet_kick(i, hdt, gx, gy, vx, vy, w, ax, ay, aw, fx, fy, tq, inv_m, inv_i)
-                    if more:
-                        _verlet_drift(i, hdt, dt, x, y, vx, vy, w, ax, ay, aw)
-                else:
-                    _gear_correct(i, c0, c1, c3, gx, gy, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
-                                  fx, fy, tq, inv_m, inv_i)
-                    if more:
-                        _gear_predict(i, dt, dt2, dt3, x, y, vx, vy, w, ax, ay, aw, bx, by, bw)
-                if more:
-                    ddx = x[i] - xref[i]
-                    ddy = y[i] - yref[i]
-                    if ddx * ddx + ddy * ddy > lim2:
-                        over += 1
-        drifted = more
+            nc = _forces_serial(more, compact, ctr, bs, x, y, vx, vy, w, rad, start, row, nbr,
+                                img, rsum, gnp, hist, fn, ft, fx, fy, tq, geom, p, colpos, col,
+                                tl, racc)
+            over = _close_serial(nf, integ, more, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
+                                 fx, fy, tq, inv_m, inv_i, xref, yref, cstart, col)
+        opened = more
         wall_loads(geom, x, y, fx, fy, ranges, W)
         acc[0] += 1.0
         for k in range(N_ACC_LOADS):

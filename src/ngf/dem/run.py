@@ -33,8 +33,7 @@ import time
 import numpy as np
 
 from ngf.dem.contact import P_GX, P_GY, pack_params
-from ngf.dem.integrators import (ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance,
-                                 advance_threaded)
+from ngf.dem.integrators import ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance
 from ngf.dem.neighbors import NeighborList, spatial_keys, spatial_keys_threaded
 from ngf.dem.workshare import counters
 from ngf.errors import ParameterError, check_choice, check_number
@@ -257,16 +256,13 @@ class Simulation:
             numba.set_num_threads(self.threads)
         while left > 0:
             nl = self.nl
-            args = (self.integ, left, self._resume,
+            args = (self.threads > 1, self.integ, left, self._resume,
                     st.x, st.y, st.vx, st.vy, st.w, st.ax, st.ay, st.aw, st.bx, st.by, st.bw,
                     st.fx, st.fy, st.tq, st.rad, st.inv_m, st.inv_i, st.ranges,
                     nl.start, nl.nbr, nl.img, nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, nl.xref,
                     nl.yref, self.p, self.W, self.wp, self.acc, nl.bs, nl.cstart, nl.colpos,
                     self._col, nl.row, nl.tl, nl.racc, self.compact)
-            if self.threads > 1:
-                done, status = advance_threaded(*args, self._counters())
-            else:
-                done, status = advance(*args)
+            done, status = advance(*args, self._counters())
             left -= done
             self.step += done
             self._resume = status == REBUILD
