@@ -358,15 +358,21 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
         control=None, dump=None):
     """Run the whole protocol (SPEC §5) and return an ``xarray.Dataset``.
 
-    Order of work, event by event (an event is a record step, every ``interval`` steps):
-    advance the engine to the event (in growth stages while the grains grow), take the
-    threads the campaign's ``control`` allows and report the progress to it, check the
-    numerical health, record the wall loads, then start sampling (at ``sample_start``) or
-    take a snapshot (after it), then checkpoint when due.  At the end of the window, a run
-    with ``cell.steady == "test"`` tests the stationarity of its window
-    (:func:`ngf.measure.stationarity`) and, while the test fails and the wall has not yet
-    travelled ``cell.travel_max``, goes on by half a window: the window slides to the last
-    ``n_blocks`` blocks, and every test made is recorded in the output.
+    Order of work, event by event (an event is a record step, every ``interval`` steps), each
+    a part of :class:`_Loop`:
+
+    1. ``advance_to`` the event: the engine's steps, in growth stages while the grains grow
+       (``grow``: the radii grow while the wall's and the cell's pressure are below P_w);
+    2. ``event``: take the threads the campaign's ``control`` allows and report the progress
+       to it; check the numerical health (:func:`ngf.dem.health.check`: a broken run stops
+       before it records anything); record the wall loads; write the dump frame when due;
+       start sampling (at ``sample_start``) or take a snapshot (after it);
+    3. ``end_of_window`` (at the last step): a run with ``cell.steady == "test"`` tests the
+       stationarity of its window (:func:`ngf.measure.stationarity`) and, while the test
+       fails and the wall has not yet travelled ``cell.travel_max``, goes on by half a
+       window: the window slides to the last ``n_blocks`` blocks, and every test made is
+       recorded in the output;
+    4. ``save_if_due``: a checkpoint when due or asked for by a signal.
 
     Parameters
     ----------
@@ -404,103 +410,166 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
         state changes nothing in the run.
     """
     from ngf.dem import checkpoint as ck
-    from ngf.dem.health import check as check_health
-    from ngf.dem.output import RunRecorder
 
-    key = None
-    loop = None
-    if checkpoint is not None:
-        key = ck.inputs_key(cell, material, seed, integrator, dt_fraction, skin)
-        if resume:
-            loop = ck.load(checkpoint, key)
-    if loop is not None:
-        sim, rec = loop["sim"], loop["rec"]
-        sch = rec.sch
-    else:
-        sim = sim or Simulation(cell, material, seed=seed, integrator=integrator,
-                                dt_fraction=dt_fraction, skin=skin, threads=threads)
-        sch = schedule(cell, sim.dt)
-        rec = RunRecorder(sim, sch)
-        f = cell.grow_fraction
-        loop = {"stop": sch["n_total"], "scale": f if sch["n_grow"] else 1.0,
-                "wall0": cell.wall_position(sim.W), "elapsed": 0.0}
-        if sch["sample_start"] == 0:
-            rec.start()
-    if dump is not None:
-        dump.start(sim, sch["interval"], size=loop.get("dump_bytes") if "sim" in loop else None)
-    nf = sim.st.n_flow
-    stop_req = ck.StopRequest() if checkpoint is not None else None
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=loop["stop"] * nf, initial=sim.step * nf, unit="grain-step",
-                   unit_scale=True, dynamic_ncols=True, desc=f"{cell.kind} V={cell.V:g}",
-                   smoothing=0.1)
-    t0 = time.perf_counter()
-    last_ck = t0
-    # a growth stage lasts at least two contact times, so that overlaps relax between stages
-    grow_every = max(sch["n_grow"] // GROW_STAGES, int(round(2.0 / sim.dt_fraction))) if sch["n_grow"] else 0
-    f = cell.grow_fraction
-    scale = loop["scale"]
-    wall0 = loop["wall0"]
-    stop = loop["stop"]
-    iv = sch["interval"]
+    loop = _Loop(cell, material, seed, integrator, dt_fraction, skin, threads, sim, checkpoint,
+                 checkpoint_every, resume, control, dump)
+    loop.open_bar(progress)
     try:
-        while sim.step < stop:
-            target = sim.step + iv - (sim.step - sch["sample_start"]) % iv   # the next record step
-            while sim.step < target:
-                nxt = target
-                if scale < 1.0:
-                    nxt = min(nxt, (sim.step // grow_every + 1) * grow_every)
-                before = sim.step
-                sim.advance(nxt - sim.step)
-                if bar is not None:
-                    bar.update((sim.step - before) * nf)
-                if scale < 1.0 and sim.step % grow_every == 0:
-                    if sim.step >= sch["n_steady"] or (cell.wall_pressure(sim.W) < cell.P_w
-                                                       and contact_pressure(sim) < cell.P_w):
-                        # past the transient the growth goes on regardless of the pressure
-                        # (still stage by stage: a jump to full size would overlap deeply)
-                        scale = min(1.0, scale + (1.0 - f) / GROW_STAGES)
-                    sim.set_contact_radii(scale)
-                    if scale >= 1.0:
-                        rec.grow_end = sim.step
-            if control is not None:
-                sim.set_threads(control.threads())
-                control.report(sim.step, stop, nf)
-            check_health(sim, wall0)      # stop a broken run before it records anything
-            rec.record()
-            if dump is not None and dump.due((sim.step - sch["sample_start"]) // iv):
-                dump.write(sim)
-            if sim.step == sch["sample_start"]:
-                rec.start()
-            elif sim.step > sch["sample_start"]:
-                rec.snapshot()
-            if sim.step >= stop:
-                stop = _extend(rec, cell, sch, stop)
-                if bar is not None and stop * nf > bar.total:
-                    bar.total = stop * nf
-                    bar.refresh()
-            if checkpoint is not None and sim.step < stop:
-                now = time.perf_counter()
-                if stop_req.requested or now - last_ck >= checkpoint_every:
-                    ck.save(checkpoint, key, {"sim": sim, "rec": rec, "stop": stop, "scale": scale,
-                                              "wall0": wall0, "elapsed": loop["elapsed"] + now - t0,
-                                              "dump_bytes": None if dump is None else dump.size()})
-                    last_ck = now
-                if stop_req.requested:
-                    raise KeyboardInterrupt(f"stopped by signal {stop_req.requested}; checkpoint in {checkpoint}")
+        while loop.sim.step < loop.stop:
+            loop.advance_to(loop.next_record())
+            loop.event()
     finally:
-        if stop_req is not None:
-            stop_req.restore()
-        if bar is not None:
-            bar.close()
-    wall = loop["elapsed"] + time.perf_counter() - t0
-    ds = rec.dataset(wall_time=wall)
+        loop.close()
+    ds = loop.rec.dataset(wall_time=loop.wall_time())
     if checkpoint is not None:
         ck.remove(checkpoint)
     return ds
+
+
+class _Loop:
+    """The state of :func:`run` between events, and the parts its loop calls in order.
+
+    What a checkpoint keeps (``sim``, ``rec``, ``stop``, ``scale``, ``wall0``, ``elapsed``,
+    ``dump_bytes``) is the whole of it: a resumed loop goes on from there, bit for bit.
+    """
+
+    def __init__(self, cell, material, seed, integrator, dt_fraction, skin, threads, sim,
+                 checkpoint, checkpoint_every, resume, control, dump):
+        from ngf.dem import checkpoint as ck
+        from ngf.dem.output import RunRecorder
+
+        self.cell, self.control, self.dump = cell, control, dump
+        self.checkpoint, self.checkpoint_every = checkpoint, checkpoint_every
+        self.key = None
+        saved = None
+        if checkpoint is not None:
+            self.key = ck.inputs_key(cell, material, seed, integrator, dt_fraction, skin)
+            if resume:
+                saved = ck.load(checkpoint, self.key)
+        if saved is not None:
+            self.sim, self.rec = saved["sim"], saved["rec"]
+            self.sch = self.rec.sch
+            self.stop, self.scale, self.wall0 = saved["stop"], saved["scale"], saved["wall0"]
+            self.elapsed = saved["elapsed"]
+        else:
+            self.sim = sim or Simulation(cell, material, seed=seed, integrator=integrator,
+                                         dt_fraction=dt_fraction, skin=skin, threads=threads)
+            self.sch = schedule(cell, self.sim.dt)
+            self.rec = RunRecorder(self.sim, self.sch)
+            self.stop = self.sch["n_total"]
+            self.scale = cell.grow_fraction if self.sch["n_grow"] else 1.0
+            self.wall0 = cell.wall_position(self.sim.W)
+            self.elapsed = 0.0
+            if self.sch["sample_start"] == 0:
+                self.rec.start()
+        if dump is not None:
+            dump.start(self.sim, self.sch["interval"],
+                       size=saved.get("dump_bytes") if saved is not None else None)
+        # a growth stage lasts at least two contact times, so that overlaps relax between stages
+        n_grow = self.sch["n_grow"]
+        self.grow_every = (max(n_grow // GROW_STAGES, int(round(2.0 / self.sim.dt_fraction)))
+                           if n_grow else 0)
+        self.stop_req = ck.StopRequest() if checkpoint is not None else None
+        self.bar = None
+        self.t0 = self.last_ck = time.perf_counter()
+
+    # -- the parts of the loop, in the order run() calls them ---------------------------------
+
+    def open_bar(self, progress):
+        """A progress bar in grain-steps (``progress``)."""
+        if progress:
+            from tqdm import tqdm
+
+            nf = self.sim.st.n_flow
+            self.bar = tqdm(total=self.stop * nf, initial=self.sim.step * nf, unit="grain-step",
+                            unit_scale=True, dynamic_ncols=True,
+                            desc=f"{self.cell.kind} V={self.cell.V:g}", smoothing=0.1)
+
+    def next_record(self):
+        """The next record step (on the lattice of the snapshots)."""
+        step, iv = self.sim.step, self.sch["interval"]
+        return step + iv - (step - self.sch["sample_start"]) % iv
+
+    def advance_to(self, target):
+        """Advance the engine to ``target``, stopping at each growth stage on the way."""
+        sim = self.sim
+        while sim.step < target:
+            nxt = target
+            if self.scale < 1.0:
+                nxt = min(nxt, (sim.step // self.grow_every + 1) * self.grow_every)
+            before = sim.step
+            sim.advance(nxt - sim.step)
+            if self.bar is not None:
+                self.bar.update((sim.step - before) * sim.st.n_flow)
+            if self.scale < 1.0 and sim.step % self.grow_every == 0:
+                self.grow()
+
+    def grow(self):
+        """A growth stage: the radii grow by 1/GROW_STAGES of the way while both the wall's
+        pressure and the cell's contact pressure are below P_w (past the transient, regardless:
+        still stage by stage, since a jump to full size would overlap deeply)."""
+        sim, cell = self.sim, self.cell
+        if sim.step >= self.sch["n_steady"] or (cell.wall_pressure(sim.W) < cell.P_w
+                                                and contact_pressure(sim) < cell.P_w):
+            self.scale = min(1.0, self.scale + (1.0 - cell.grow_fraction) / GROW_STAGES)
+        sim.set_contact_radii(self.scale)
+        if self.scale >= 1.0:
+            self.rec.grow_end = sim.step
+
+    def event(self):
+        """One record step: the campaign's threads and progress, the numerical health (a
+        broken run stops before it records anything), the record, the dump frame, sampling
+        (start or snapshot), the end of the window, the checkpoint."""
+        from ngf.dem.health import check as check_health
+
+        sim, sch = self.sim, self.sch
+        if self.control is not None:
+            sim.set_threads(self.control.threads())
+            self.control.report(sim.step, self.stop, sim.st.n_flow)
+        check_health(sim, self.wall0)
+        self.rec.record()
+        if self.dump is not None and self.dump.due((sim.step - sch["sample_start"]) // sch["interval"]):
+            self.dump.write(sim)
+        if sim.step == sch["sample_start"]:
+            self.rec.start()
+        elif sim.step > sch["sample_start"]:
+            self.rec.snapshot()
+        if sim.step >= self.stop:
+            self.end_of_window()
+        if self.checkpoint is not None and sim.step < self.stop:
+            self.save_if_due()
+
+    def end_of_window(self):
+        """The stationarity test of the window, and the extension while it fails (:func:`_extend`)."""
+        nf = self.sim.st.n_flow
+        self.stop = _extend(self.rec, self.cell, self.sch, self.stop)
+        if self.bar is not None and self.stop * nf > self.bar.total:
+            self.bar.total = self.stop * nf
+            self.bar.refresh()
+
+    def save_if_due(self):
+        """A checkpoint every ``checkpoint_every`` seconds, and on SIGINT/SIGTERM (then stop)."""
+        from ngf.dem import checkpoint as ck
+
+        now = time.perf_counter()
+        req = self.stop_req.requested
+        if req or now - self.last_ck >= self.checkpoint_every:
+            ck.save(self.checkpoint, self.key,
+                    {"sim": self.sim, "rec": self.rec, "stop": self.stop, "scale": self.scale,
+                     "wall0": self.wall0, "elapsed": self.elapsed + now - self.t0,
+                     "dump_bytes": None if self.dump is None else self.dump.size()})
+            self.last_ck = now
+        if req:
+            raise KeyboardInterrupt(f"stopped by signal {req}; checkpoint in {self.checkpoint}")
+
+    def close(self):
+        if self.stop_req is not None:
+            self.stop_req.restore()
+        if self.bar is not None:
+            self.bar.close()
+
+    def wall_time(self):
+        return self.elapsed + time.perf_counter() - self.t0
 
 
 def _extend(rec, cell, sch, stop):
