@@ -9,7 +9,8 @@ from ngf.dem.cells.annular import wrap_sector
 from ngf.dem.pairs import all_pairs_forces, list_forces
 from ngf.dem.run import Simulation
 from ngf.material import Material
-from ngf.measure.profiles import grain_stress, radial_sums, strip_profiles
+from ngf.measure.profiles import (R_FLOW, R_RR, R_RT, R_TT, R_WEIGHT, S_XX, S_XY, S_YY, grain_stress,
+                                  radial_sums, strip_profiles)
 from ngf.measure.radial import shear_rate_polar
 
 
@@ -48,9 +49,9 @@ def test_rigid_rotation_gives_omega_r_and_no_shear():
     rg = np.arange(10.0, 32.0, 0.05)
     s = radial_sums(rg, st.n_flow, st.x, st.y, st.rad_final, st.vx, st.vy, st.w,
                     np.zeros((st.n, 4)), st.mass, sim.cell.theta, True)
-    has = s[2] > 1e-6
+    has = s[R_WEIGHT] > 1e-6
     assert has.sum() > 300
-    v = s[1][has] / s[2][has]
+    v = s[R_FLOW][has] / s[R_WEIGHT][has]
     np.testing.assert_allclose(v, om * rg[has], rtol=1e-10)
     inner = slice(5, -5)
     gd = shear_rate_polar(rg[has], v)
@@ -88,7 +89,7 @@ def test_grain_stresses_sum_to_contact_dyadics_planar():
     yg = np.arange(-2.0, st.y.max() + 2.0, h)
     prof = strip_profiles(yg, st.n, st.y, st.rad_final, st.vx, st.vy, st.w, sig, st.mass, cell.width, True)
     # wall grains carry stress too here (all grains are summed), so include them
-    integ = prof[[4, 5, 6]].sum(axis=1) * h * cell.width
+    integ = prof[[S_XX, S_XY, S_YY]].sum(axis=1) * h * cell.width
     np.testing.assert_allclose(integ, [tot[0], 0.5 * (tot[1] + tot[2]), tot[3]], rtol=2e-4)
 
 
@@ -104,7 +105,7 @@ def test_annular_stress_trace_integrates_to_contact_sum():
     h = 0.002
     rg = np.arange(8.0, 35.0, h)
     s = radial_sums(rg, nf, st.x, st.y, st.rad_final, st.vx, st.vy, st.w, sig, st.mass, cell.theta, True)
-    integ = cell.theta * np.sum((s[3] + s[4]) * rg) * h
+    integ = cell.theta * np.sum((s[R_RR] + s[R_TT]) * rg) * h
     assert integ == pytest.approx(tr, rel=2e-4)
     # ... and the grain sum is the contact sum F·l (a rotation invariant), seam pairs included
     ref = 0.0
@@ -134,9 +135,9 @@ def test_isotropic_grain_stress_gives_equal_radial_and_hoop_stress():
     sig[:, 3] = p
     rg = np.arange(10.0, 32.0, 0.05)
     s = radial_sums(rg, st.n_flow, st.x, st.y, st.rad_final, st.vx, st.vy, st.w, sig, st.mass, cell.theta, True)
-    assert s[3].max() > 0.5
-    np.testing.assert_allclose(s[3], s[4], rtol=1e-12, atol=1e-13)
-    np.testing.assert_allclose(s[5], 0.0, atol=1e-13)
+    assert s[R_RR].max() > 0.5
+    np.testing.assert_allclose(s[R_RR], s[R_TT], rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(s[R_RT], 0.0, atol=1e-13)
 
 
 def rot(a, x, y):

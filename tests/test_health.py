@@ -6,7 +6,7 @@ from ngf.cli import main
 from ngf.dem import AnnularCell, PlanarCell, run
 from ngf.dem.health import NumericalError, check
 from ngf.dem.run import Simulation
-from ngf.dem.walls import W_Y
+from ngf.dem.walls import W_TOP_Y
 from ngf.errors import ParameterError
 from ngf.material import Material
 
@@ -48,7 +48,7 @@ def test_grain_outside_the_cell(sim):
 
 def test_runaway_wall(sim):
     y0 = sim.cell.wall_position(sim.W)
-    sim.W[W_Y] = 10 * y0
+    sim.W[W_TOP_Y] = 10 * y0
     with pytest.raises(NumericalError, match=r"the controlled wall ran away"):
         check(sim, y0)
 

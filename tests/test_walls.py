@@ -4,8 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from ngf.dem.walls import (N_W, N_WP, W_F1X, W_F1Y, W_F2X, W_F2Y, W_P2, W_T1, W_T2, W_VX, W_VY,
-                           W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_R, WP_VW, move_walls, wall_loads)
+from ngf.dem.walls import (N_W, N_WP, W_ANGLE, W_F1X, W_F1Y, W_F2X, W_F2Y, W_OMEGA, W_P2, W_RO,
+                           W_RO_RATE, W_T1, W_T2, W_TOP_VX, W_TOP_VY, W_TOP_X, W_TOP_Y, WP_D, WP_GP,
+                           WP_L, WP_PW, WP_R, WP_VW, move_walls, wall_loads)
 from ngf.periodic import GEOM_ANNULAR, GEOM_PLANAR
 
 DT = 0.01
@@ -22,16 +23,16 @@ def test_planar_top_wall_is_driven_along_x_and_pressure_controlled_along_y():
     (x, y, vx, vy, w), ranges = grains(3, 4, 5, rng)
     W, wp = np.zeros(N_W), np.zeros(N_WP)
     wp[WP_VW], wp[WP_GP], wp[WP_PW], wp[WP_L], wp[WP_D] = 0.7, 2.0, 1.0, 10.0, 1.0
-    W[W_X], W[W_Y], W[W_F2Y] = 3.0, 20.0, 14.0           # the top wall feels 14 / L = 1.4 > P_w
+    W[W_TOP_X], W[W_TOP_Y], W[W_F2Y] = 3.0, 20.0, 14.0           # the top wall feels 14 / L = 1.4 > P_w
     x0, y0, vx0 = x.copy(), y.copy(), vx.copy()
     move_walls(GEOM_PLANAR, x, y, vx, vy, w, ranges, W, wp, DT)
     vy_w = (1.4 - 1.0) * 1.0 / 2.0                       # (P_meas - P_w) d / g_p: moves up
-    assert W[W_VX] == 0.7 and W[W_VY] == pytest.approx(vy_w, rel=1e-15)
-    assert W[W_X] == pytest.approx(3.0 + 0.7 * DT, rel=1e-15)
-    assert W[W_Y] == pytest.approx(20.0 + vy_w * DT, rel=1e-15)
+    assert W[W_TOP_VX] == 0.7 and W[W_TOP_VY] == pytest.approx(vy_w, rel=1e-15)
+    assert W[W_TOP_X] == pytest.approx(3.0 + 0.7 * DT, rel=1e-15)
+    assert W[W_TOP_Y] == pytest.approx(20.0 + vy_w * DT, rel=1e-15)
     top = slice(7, 12)
     np.testing.assert_allclose(x[top], x0[top] + 0.7 * DT, rtol=1e-15)
-    assert np.all(y[top] == W[W_Y]) and np.all(vx[top] == 0.7) and np.all(vy[top] == W[W_VY])
+    assert np.all(y[top] == W[W_TOP_Y]) and np.all(vx[top] == 0.7) and np.all(vy[top] == W[W_TOP_VY])
     bottom = slice(3, 7)
     assert np.all(x[bottom] == x0[bottom]) and np.all(y[bottom] == y0[bottom])
     assert np.all(vx[bottom] == 0) and np.all(vy[bottom] == 0) and np.all(w[3:] == 0)
@@ -45,11 +46,11 @@ def test_annular_inner_wall_turns_rigidly_and_the_outer_wall_moves_radially():
     W, wp = np.zeros(N_W), np.zeros(N_WP)
     R, Ro, theta = 10.0, 30.0, math.pi / 2
     wp[WP_VW], wp[WP_GP], wp[WP_PW], wp[WP_L], wp[WP_D], wp[WP_R] = 2.5, 1.5, 1.0, theta, 1.0, R
-    W[W_Y], W[W_P2] = Ro, 0.8 * Ro * theta                # outer wall: P = 0.8 < P_w, moves in
+    W[W_RO], W[W_P2] = Ro, 0.8 * Ro * theta                # outer wall: P = 0.8 < P_w, moves in
     x0, y0 = x.copy(), y.copy()
     move_walls(GEOM_ANNULAR, x, y, vx, vy, w, ranges, W, wp, DT)
     om = 2.5 / R
-    assert W[W_VX] == om and W[W_X] == pytest.approx(om * DT, rel=1e-15)
+    assert W[W_OMEGA] == om and W[W_ANGLE] == pytest.approx(om * DT, rel=1e-15)
     inner = slice(3, 9)
     r0, a0 = np.hypot(x0[inner], y0[inner]), np.arctan2(y0[inner], x0[inner])
     np.testing.assert_allclose(np.hypot(x[inner], y[inner]), r0, rtol=1e-14)
@@ -58,14 +59,14 @@ def test_annular_inner_wall_turns_rigidly_and_the_outer_wall_moves_radially():
     np.testing.assert_allclose(vy[inner], om * x[inner], rtol=1e-15)
     assert np.all(w[inner] == om)                        # contact points move with the body
     vr = (0.8 - 1.0) * 1.0 / 1.5
-    assert W[W_VY] == pytest.approx(vr, rel=1e-14) and W[W_Y] == pytest.approx(Ro + vr * DT, rel=1e-14)
+    assert W[W_RO_RATE] == pytest.approx(vr, rel=1e-14) and W[W_RO] == pytest.approx(Ro + vr * DT, rel=1e-14)
     outer = slice(9, 15)
-    f = W[W_Y] / Ro
+    f = W[W_RO] / Ro
     np.testing.assert_allclose(x[outer], x0[outer] * f, rtol=1e-15)   # angles kept, radii scaled
     np.testing.assert_allclose(y[outer], y0[outer] * f, rtol=1e-15)
     # a homothety about the centre: the velocity is radial, vr r / R_o (vr on the wall's circle)
-    np.testing.assert_allclose(vx[outer], vr * x[outer] / W[W_Y], rtol=1e-15)
-    np.testing.assert_allclose(vy[outer], vr * y[outer] / W[W_Y], rtol=1e-15)
+    np.testing.assert_allclose(vx[outer], vr * x[outer] / W[W_RO], rtol=1e-15)
+    np.testing.assert_allclose(vy[outer], vr * y[outer] / W[W_RO], rtol=1e-15)
     assert np.all(w[outer] == 0)
     assert np.all(x[:3] == x0[:3])
 

@@ -25,6 +25,8 @@ import math
 
 import numpy as np
 
+from ngf.periodic import GEOM_PLANAR, P_L
+
 MAX_OVERLAP = 0.05
 WALL_RUNAWAY = 3.0
 
@@ -68,8 +70,8 @@ def check(sim, initial_wall):
         dx = st.x[rows] - st.x[b]
         dy = st.y[rows] - st.y[b]
         s = nl.img[:n]
-        if cell.geom == 0:
-            dx = dx - s * sim.p[7]
+        if cell.geom == GEOM_PLANAR:
+            dx = dx - s * sim.p[P_L]
         else:
             ang = s * (2 * math.pi * cell.sector)
             xb = np.cos(ang) * st.x[b] - np.sin(ang) * st.y[b]

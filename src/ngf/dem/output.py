@@ -26,7 +26,8 @@ from __future__ import annotations
 import numpy as np
 
 from ngf import __version__
-from ngf.dem.walls import W_X, W_Y, W_VY
+from ngf.dem.walls import W_ANGLE, W_RO, W_RO_RATE, W_TOP_VY, W_TOP_X, W_TOP_Y
+from ngf.measure import profiles as pr
 from ngf.measure.profiles import (grain_stress, kinetic_stress, radial_displacement_sums,
                                   radial_sums, strip_displacement_sums, strip_profiles)
 
@@ -95,7 +96,7 @@ class _BlockSampler:
                            nl.ft, sim.p)
         b.sums += self._profiles(sig)
         self._displacements(b.disp)
-        b.wall += sim.W[W_Y]
+        b.wall += sim.cell.wall_position(sim.W)     # the controlled wall
         b.nsnap += 1
         if b.nsnap == self.per_block:
             b.step_end = sim.step
@@ -139,7 +140,7 @@ class PlanarSampler(_BlockSampler):
 
     def _grid(self):
         h = self.sim.cell.dy
-        top = 1.25 * self.sim.W[W_Y] + 2.0
+        top = 1.25 * self.sim.W[W_TOP_Y] + 2.0
         return np.arange(0.0, top + h, h)
 
     def _profiles(self, sig):
@@ -155,19 +156,20 @@ class PlanarSampler(_BlockSampler):
     def variables(self, blocks):
         n, s = self._stack(blocks)
         with np.errstate(invalid="ignore", divide="ignore"):
-            vx = np.where(s[:, 3] > 0, s[:, 1] / np.where(s[:, 3] > 0, s[:, 3], 1), np.nan)
+            wt = s[:, pr.S_WEIGHT]
+            vx = np.where(wt > 0, s[:, pr.S_FLOW] / np.where(wt > 0, wt, 1), np.nan)
         kxx, kxy, kyy = kinetic_stress(s)
         fx, fy = self._load_means(blocks).T
         nsnap = n[:, 0]
         dims = ("block", "y")
         return {
-            "phi": (dims, s[:, 0] / n, {"long_name": "packing fraction"}),
+            "phi": (dims, s[:, pr.S_PHI] / n, {"long_name": "packing fraction"}),
             "v_x": (dims, vx, {"long_name": "mean velocity along the flow at the snapshots (Eq. 7, rigid-body field)",
                                "units": "d sqrt(P_w/m)"}),
             "v_x_disp": (dims, self._disp_velocity(blocks), {"long_name": DISP.format("x"), "units": "d sqrt(P_w/m)"}),
-            "sigma_xx": (dims, s[:, 4] / n, {"long_name": "contact stress xx (compression > 0)", "units": "P_w"}),
-            "sigma_xy": (dims, s[:, 5] / n, {"long_name": "contact shear stress (symmetric part)", "units": "P_w"}),
-            "sigma_yy": (dims, s[:, 6] / n, {"long_name": "contact stress yy (compression > 0)", "units": "P_w"}),
+            "sigma_xx": (dims, s[:, pr.S_XX] / n, {"long_name": "contact stress xx (compression > 0)", "units": "P_w"}),
+            "sigma_xy": (dims, s[:, pr.S_XY] / n, {"long_name": "contact shear stress (symmetric part)", "units": "P_w"}),
+            "sigma_yy": (dims, s[:, pr.S_YY] / n, {"long_name": "contact stress yy (compression > 0)", "units": "P_w"}),
             "sigma_k_xx": (dims, kxx / n, {"long_name": KINETIC.format("xx"), "units": "P_w"}),
             "sigma_k_xy": (dims, kxy / n, {"long_name": KINETIC.format("xy"), "units": "P_w"}),
             "sigma_k_yy": (dims, kyy / n, {"long_name": KINETIC.format("yy"), "units": "P_w"}),
@@ -186,7 +188,7 @@ class AnnularSampler(_BlockSampler):
 
     def _grid(self):
         h = self.sim.cell.dr
-        return np.arange(self.sim.cell.R, 1.1 * self.sim.W[W_Y] + 2.0 + h, h)
+        return np.arange(self.sim.cell.R, 1.1 * self.sim.W[W_RO] + 2.0 + h, h)
 
     def _profiles(self, sig):
         st, cell = self.sim.st, self.sim.cell
@@ -201,20 +203,21 @@ class AnnularSampler(_BlockSampler):
     def variables(self, blocks):
         n, s = self._stack(blocks)
         with np.errstate(invalid="ignore", divide="ignore"):
-            vt = np.where(s[:, 2] > 0, s[:, 1] / np.where(s[:, 2] > 0, s[:, 2], 1), np.nan)
+            wt = s[:, pr.R_WEIGHT]
+            vt = np.where(wt > 0, s[:, pr.R_FLOW] / np.where(wt > 0, wt, 1), np.nan)
         krr, krt, ktt = kinetic_stress(s)
         torque, radial = self._load_means(blocks).T
         nsnap = n[:, 0]
         dims = ("block", "r")
         return {
-            "phi": (dims, s[:, 0] / n, {"long_name": "packing fraction"}),
+            "phi": (dims, s[:, pr.R_PHI] / n, {"long_name": "packing fraction"}),
             "v_theta": (dims, vt, {"long_name": "orthoradial velocity at the snapshots (Eq. 7, rigid-body field)",
                                    "units": "d sqrt(P_w/m)"}),
             "v_theta_disp": (dims, self._disp_velocity(blocks), {"long_name": DISP.format("orthoradial"),
                                                                   "units": "d sqrt(P_w/m)"}),
-            "sigma_rr": (dims, s[:, 3] / n, {"long_name": "contact stress rr (Eq. 9, compression > 0)", "units": "P_w"}),
-            "sigma_tt": (dims, s[:, 4] / n, {"long_name": "contact stress θθ", "units": "P_w"}),
-            "sigma_rt": (dims, s[:, 5] / n, {"long_name": "contact stress rθ (symmetric part)", "units": "P_w"}),
+            "sigma_rr": (dims, s[:, pr.R_RR] / n, {"long_name": "contact stress rr (Eq. 9, compression > 0)", "units": "P_w"}),
+            "sigma_tt": (dims, s[:, pr.R_TT] / n, {"long_name": "contact stress θθ", "units": "P_w"}),
+            "sigma_rt": (dims, s[:, pr.R_RT] / n, {"long_name": "contact stress rθ (symmetric part)", "units": "P_w"}),
             "sigma_k_rr": (dims, krr / n, {"long_name": KINETIC.format("rr"), "units": "P_w"}),
             "sigma_k_tt": (dims, ktt / n, {"long_name": KINETIC.format("θθ"), "units": "P_w"}),
             "sigma_k_rt": (dims, krt / n, {"long_name": KINETIC.format("rθ"), "units": "P_w"}),
@@ -235,6 +238,8 @@ class RunRecorder:
         cell = sim.cell
         cls = AnnularSampler if cell.kind == "annular" else PlanarSampler
         self.sampler = cls(sim, sch["per_block"], sch["interval"])
+        # the wall state on record: the moving walls' position, and the controlled wall's rate
+        self.wall_slots = (W_ANGLE, W_RO, W_RO_RATE) if cell.kind == "annular" else (W_TOP_X, W_TOP_Y, W_TOP_VY)
         self.series = []
         self.grow_end = 0          # step at which the grains reached full size
         self.last_step = 0         # step of the previous record
@@ -248,7 +253,8 @@ class RunRecorder:
         sim = self.sim
         loads, nc = sim.take_loads()
         W = sim.W
-        self.series.append([sim.step * sim.dt, W[W_X], W[W_Y], W[W_VY], *loads, nc])
+        a, b, c = getattr(self, "wall_slots", (0, 1, 3))     # (a recorder pickled before the names)
+        self.series.append([sim.step * sim.dt, W[a], W[b], W[c], *loads, nc])
         # the part of this record's interval inside the sampled stretch
         inside = sim.step - max(self.last_step, self.sch["sample_start"])
         self.last_step = sim.step

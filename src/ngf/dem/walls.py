@@ -25,11 +25,18 @@ import numba as nb
 
 from ngf.dem.contact import GEOM_PLANAR
 
-# wall state
-W_X = 0        # planar: top-wall travel along x;   annular: inner-wall turn angle
-W_Y = 1        # planar: top-wall height (centre line); annular: outer radius R_o
-W_VX = 2       # planar: top-wall velocity along x;  annular: inner-wall angular velocity
-W_VY = 3       # planar: top-wall velocity along y;  annular: dR_o/dt
+# wall state: slots 0-3 are the moving walls' state, each name one quantity of one cell kind
+# planar cell (top wall)
+W_TOP_X = 0    # top-wall travel along x
+W_TOP_Y = 1    # top-wall height (centre line)
+W_TOP_VX = 2   # top-wall velocity along x
+W_TOP_VY = 3   # top-wall velocity along y
+# annular cell
+W_ANGLE = 0    # inner-wall turn angle
+W_RO = 1       # outer-wall radius R_o
+W_OMEGA = 2    # inner-wall angular velocity
+W_RO_RATE = 3  # dR_o/dt
+# both: the loads of the last force evaluation
 W_F1X = 4      # load on wall 1 (x)
 W_F1Y = 5      # load on wall 1 (y)
 W_F2X = 6      # load on wall 2 (x)
@@ -55,13 +62,13 @@ def move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt):
     if geom == GEOM_PLANAR:
         vyw = (W[W_F2Y] / wp[WP_L] - wp[WP_PW]) * wp[WP_D] / wp[WP_GP]
         vxw = wp[WP_VW]
-        W[W_VX] = vxw
-        W[W_VY] = vyw
-        W[W_X] += vxw * dt
-        W[W_Y] += vyw * dt
+        W[W_TOP_VX] = vxw
+        W[W_TOP_VY] = vyw
+        W[W_TOP_X] += vxw * dt
+        W[W_TOP_Y] += vyw * dt
         for i in range(ranges[1], ranges[2]):
             x[i] += vxw * dt
-            y[i] = W[W_Y]
+            y[i] = W[W_TOP_Y]
             vx[i] = vxw
             vy[i] = vyw
             w[i] = 0.0
@@ -71,8 +78,8 @@ def move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt):
             w[i] = 0.0
     else:
         om = wp[WP_VW] / wp[WP_R]
-        W[W_VX] = om
-        W[W_X] += om * dt
+        W[W_OMEGA] = om
+        W[W_ANGLE] += om * dt
         c = math.cos(om * dt)
         sn = math.sin(om * dt)
         for i in range(ranges[0], ranges[1]):
@@ -83,11 +90,11 @@ def move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt):
             vx[i] = -om * y[i]
             vy[i] = om * x[i]
             w[i] = om
-        ro = W[W_Y]
+        ro = W[W_RO]
         vr = (W[W_P2] / (ro * wp[WP_L]) - wp[WP_PW]) * wp[WP_D] / wp[WP_GP]
         ro_new = ro + vr * dt
-        W[W_VY] = vr
-        W[W_Y] = ro_new
+        W[W_RO_RATE] = vr
+        W[W_RO] = ro_new
         f = ro_new / ro
         for i in range(ranges[1], ranges[2]):
             x[i] *= f

@@ -42,6 +42,17 @@ from ngf.periodic import force_back, image_of, P_GEOM
 S_XX, S_XY, S_YX, S_YY = 0, 1, 2, 3
 
 
+# The rows of the profile sums.  strip_profiles (planar, along y): Σc/L (packing fraction),
+# Σc u_x (the flow), Σc v_y, Σc (the weight of the velocity mean), the contact stress
+# Σc σ_xx/L, Σc σ_xy/L, Σc σ_yy/L.  radial_sums (annular, along r): Σψ/Θ, Σ∫u·e_θ dφ (the
+# flow), Σψ (the weight), σ_rr, σ_θθ, σ_rθ (each Σ∫…dφ/Θ), and Σψ·1 again (counts).  Both:
+# the velocity profile is row FLOW / row WEIGHT, and rows K_RHO … K_22 hold the sums of the
+# kinetic stress (ρ, ρ v_1, ρ v_2, ρ v_1 v_1, ρ v_1 v_2, ρ v_2 v_2 in the cell's axes).
+S_PHI, S_FLOW, S_VY, S_WEIGHT, S_XX, S_XY, S_YY = range(7)
+R_PHI, R_FLOW, R_WEIGHT, R_RR, R_TT, R_RT, R_COUNT = range(7)
+K_RHO, K_M1, K_M2, K_11, K_12, K_22 = range(7, 13)
+N_ROWS = 13
+
 @nb.njit(cache=True)
 def grain_stress(x, y, rad_contact, rad_area, start, nbr, img, fn, ft, p):
     """Contact stress of every grain, shape (n, 4): xx, xy, yx, yy (compression > 0).
@@ -99,7 +110,7 @@ def strip_profiles(yg, nf, y, rad, vx, vy, w, sig, mass, length, rigid):
     """
     m = yg.shape[0]
     h = yg[1] - yg[0]
-    out = np.zeros((13, m))
+    out = np.zeros((N_ROWS, m))
     for i in range(nf):
         r = rad[i]
         rho = mass[i] / (math.pi * r * r * length)
@@ -111,21 +122,21 @@ def strip_profiles(yg, nf, y, rad, vx, vy, w, sig, mass, length, rigid):
             if c2 <= 0.0:
                 continue
             c = 2.0 * math.sqrt(c2)
-            out[0, k] += c / length
+            out[S_PHI, k] += c / length
             # rigid-body field along the chord: u_x = v_x − ω (y − y_i)
-            out[1, k] += c * (vx[i] - w[i] * dy) if rigid else c * vx[i]
-            out[2, k] += c * vy[i]
-            out[3, k] += c
-            out[4, k] += c * sig[i, 0] / length
-            out[5, k] += c * sxy / length
-            out[6, k] += c * sig[i, 3] / length
+            out[S_FLOW, k] += c * (vx[i] - w[i] * dy) if rigid else c * vx[i]
+            out[S_VY, k] += c * vy[i]
+            out[S_WEIGHT, k] += c
+            out[S_XX, k] += c * sig[i, 0] / length
+            out[S_XY, k] += c * sxy / length
+            out[S_YY, k] += c * sig[i, 3] / length
             cr = c * rho
-            out[7, k] += cr
-            out[8, k] += cr * vx[i]
-            out[9, k] += cr * vy[i]
-            out[10, k] += cr * vx[i] * vx[i]
-            out[11, k] += cr * vx[i] * vy[i]
-            out[12, k] += cr * vy[i] * vy[i]
+            out[K_RHO, k] += cr
+            out[K_M1, k] += cr * vx[i]
+            out[K_M2, k] += cr * vy[i]
+            out[K_11, k] += cr * vx[i] * vx[i]
+            out[K_12, k] += cr * vx[i] * vy[i]
+            out[K_22, k] += cr * vy[i] * vy[i]
     return out
 
 
@@ -189,7 +200,7 @@ def radial_sums(rg, nf, x, y, rad, vx, vy, w, sig, mass, theta, rigid):
     """
     m = rg.shape[0]
     h = rg[1] - rg[0]
-    out = np.zeros((13, m))
+    out = np.zeros((N_ROWS, m))
     for i in range(nf):
         ri = math.sqrt(x[i] * x[i] + y[i] * y[i])
         th = math.atan2(y[i], x[i])
@@ -220,19 +231,19 @@ def radial_sums(rg, nf, x, y, rad, vx, vy, w, sig, mass, theta, rigid):
             cc = 0.5 * psi + 0.5 * c2t * sp        # ∫ cos²φ
             ss = 0.5 * psi - 0.5 * c2t * sp        # ∫ sin²φ
             sc = 0.5 * s2t * sp                     # ∫ sin φ cos φ
-            out[0, k] += psi / theta
-            out[1, k] += vint
-            out[2, k] += psi
-            out[3, k] += (sxx * cc + 2.0 * sxy * sc + syy * ss) / theta
-            out[4, k] += (sxx * ss - 2.0 * sxy * sc + syy * cc) / theta
-            out[5, k] += ((syy - sxx) * sc + sxy * (cc - ss)) / theta
-            out[6, k] += 1.0
-            out[7, k] += rho * psi / theta
-            out[8, k] += rho * 2.0 * sh * vr / theta
-            out[9, k] += rho * 2.0 * sh * vth / theta
-            out[10, k] += (kxx * cc + 2.0 * kxy * sc + kyy * ss) / theta
-            out[11, k] += ((kyy - kxx) * sc + kxy * (cc - ss)) / theta
-            out[12, k] += (kxx * ss - 2.0 * kxy * sc + kyy * cc) / theta
+            out[R_PHI, k] += psi / theta
+            out[R_FLOW, k] += vint
+            out[R_WEIGHT, k] += psi
+            out[R_RR, k] += (sxx * cc + 2.0 * sxy * sc + syy * ss) / theta
+            out[R_TT, k] += (sxx * ss - 2.0 * sxy * sc + syy * cc) / theta
+            out[R_RT, k] += ((syy - sxx) * sc + sxy * (cc - ss)) / theta
+            out[R_COUNT, k] += 1.0
+            out[K_RHO, k] += rho * psi / theta
+            out[K_M1, k] += rho * 2.0 * sh * vr / theta
+            out[K_M2, k] += rho * 2.0 * sh * vth / theta
+            out[K_11, k] += (kxx * cc + 2.0 * kxy * sc + kyy * ss) / theta
+            out[K_12, k] += ((kyy - kxx) * sc + kxy * (cc - ss)) / theta
+            out[K_22, k] += (kxx * ss - 2.0 * kxy * sc + kyy * cc) / theta
     return out
 
 
@@ -308,8 +319,6 @@ def strip_displacement_sums(yg, nf, x, y, gid, px, py, rad, length, out):
             out[1, k] += c * dx
 
 
-# rows of strip_profiles / radial_sums holding the kinetic-stress sums
-K_RHO, K_M1, K_M2, K_11, K_12, K_22 = 7, 8, 9, 10, 11, 12
 
 
 def kinetic_stress(sums):

@@ -18,7 +18,7 @@ import numpy as np
 from ngf.dem.cells.protocol import check_protocol, check_start_material, load_start, warm_state
 from ngf.dem.contact import GEOM_ANNULAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
-from ngf.dem.walls import N_W, N_WP, W_P2, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_R, WP_VW
+from ngf.dem.walls import N_W, N_WP, W_ANGLE, W_P2, W_RO, WP_D, WP_GP, WP_L, WP_PW, WP_R, WP_VW
 from ngf.errors import ParameterError, check_number
 
 WALL_RADIUS = 1.0
@@ -154,8 +154,8 @@ class AnnularCell:
             raise ParameterError(f"start = {self.start!r}: its walls hold {b - a} and {c - b} grains, this "
                                  f"cell's {n_in} and {n_out}")
         W = np.zeros(N_W)
-        W[W_X] = (math.atan2(st.y[a], st.x[a]) - self.wall_angles(self.R)[0]) % self.theta
-        W[W_Y] = float(np.mean(np.hypot(st.x[b:c], st.y[b:c])))
+        W[W_ANGLE] = (math.atan2(st.y[a], st.x[a]) - self.wall_angles(self.R)[0]) % self.theta
+        W[W_RO] = float(np.mean(np.hypot(st.x[b:c], st.y[b:c])))
         self.wrap(st, W)
         return st, W, self._wall_params(material)
 
@@ -192,7 +192,7 @@ class AnnularCell:
                    mass=np.concatenate([mass, np.full(nw1 + nw2, np.inf)]), body=body,
                    ranges=np.array([n, n + nw1, n + nw1 + nw2], np.int64))
         W = np.zeros(N_W)
-        W[W_Y] = Ro
+        W[W_RO] = Ro
         return st, W, self._wall_params(material)
 
     def wrap(self, st, W):
@@ -200,19 +200,19 @@ class AnnularCell:
         nf = st.n_flow
         wrap_sector(st.x, st.y, st.vx, st.vy, st.ax, st.ay, st.bx, st.by, nf, self.theta)
         a, b, c = st.ranges
-        ang = np.mod(self.wall_angles(self.R) + W[W_X], self.theta)
+        ang = np.mod(self.wall_angles(self.R) + W[W_ANGLE], self.theta)
         st.x[a:b] = self.R * np.cos(ang)
         st.y[a:b] = self.R * np.sin(ang)
         ao = self.wall_angles(self.Ro)
-        st.x[b:c] = W[W_Y] * np.cos(ao)
-        st.y[b:c] = W[W_Y] * np.sin(ao)
+        st.x[b:c] = W[W_RO] * np.cos(ao)
+        st.y[b:c] = W[W_RO] * np.sin(ao)
 
     def wall_pressure(self, W):
         """Outward radial load per arc length on the outer wall, from the last force evaluation."""
-        return W[W_P2] / (W[W_Y] * self.theta)
+        return W[W_P2] / (W[W_RO] * self.theta)
 
     def wall_position(self, W):
-        return W[W_Y]
+        return W[W_RO]
 
 
 @nb.njit(cache=True)

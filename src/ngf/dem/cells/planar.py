@@ -18,7 +18,7 @@ import numpy as np
 from ngf.dem.cells.protocol import check_protocol, check_start_material, load_start, warm_state
 from ngf.dem.contact import GEOM_PLANAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
-from ngf.dem.walls import N_W, N_WP, W_F2Y, W_X, W_Y, WP_D, WP_GP, WP_L, WP_PW, WP_VW
+from ngf.dem.walls import N_W, N_WP, W_F2Y, W_TOP_X, W_TOP_Y, WP_D, WP_GP, WP_L, WP_PW, WP_VW
 from ngf.errors import ParameterError, check_number
 
 WALL_RADIUS = 1.0
@@ -146,8 +146,8 @@ class PlanarCell:
             raise ParameterError(f"start = {self.start!r}: its walls hold {b - a} and {c - b} grains, this "
                                  f"cell's {self.n_wall}")
         W = np.zeros(N_W)
-        W[W_Y] = float(np.mean(st.y[b:c]))
-        W[W_X] = (st.x[b] - 0.5 * self.width / self.n_wall) % self.width
+        W[W_TOP_Y] = float(np.mean(st.y[b:c]))
+        W[W_TOP_X] = (st.x[b] - 0.5 * self.width / self.n_wall) % self.width
         self.wrap(st, W)
         return st, W, self._wall_params(material)
 
@@ -191,7 +191,7 @@ class PlanarCell:
         # a linear velocity profile from the start speeds up the transient
         st.vx[:n] = self.V * np.clip((fy - WALL_RADIUS) / self.gap, 0, 1)
         W = np.zeros(N_W)
-        W[W_Y] = y_top
+        W[W_TOP_Y] = y_top
         return st, W, self._wall_params(material)
 
     def wrap(self, st, W):
@@ -200,11 +200,11 @@ class PlanarCell:
         np.mod(st.x, L, out=st.x)
         a, b = st.ranges[1], st.ranges[2]
         x0 = (np.arange(b - a) + 0.5) * (L / (b - a))
-        st.x[a:b] = np.mod(x0 + W[W_X], L)
+        st.x[a:b] = np.mod(x0 + W[W_TOP_X], L)
 
     def wall_pressure(self, W):
         """Normal load per length on the top wall, from the last force evaluation."""
         return W[W_F2Y] / self.width
 
     def wall_position(self, W):
-        return W[W_Y]
+        return W[W_TOP_Y]
