@@ -155,6 +155,25 @@ def test_fit_monotonic_does_not_warn():
         LocalRheology.fit(I, LocalRheology(**true).mu(I))
 
 
+def test_fit_warns_when_the_points_do_not_determine_a_parameter():
+    """Eight points on a straight line (no curvature at small I, as at mu_surf = 0.05 in the
+    study): the exponential's amplitude and scale are free, and the fit says so in words."""
+    from ngf.rheology import UndeterminedParameterWarning
+
+    I = np.geomspace(8e-4, 0.16, 8)
+    mu = _synthetic(dict(mu_s=0.17, mu0=0.17, b=1.2, C=0.02), 4, 0.004, I)
+    with pytest.warns(UndeterminedParameterWarning, match="not determined by these 8 points") as rec:
+        fit = LocalRheology.fit(I, mu, sigma=0.004)
+    loose = [k for k in ("mu_s", "mu0", "b", "C") if fit.stderr[k] >= abs(fit.params[k])]
+    assert loose and all(f"{k} = " in str(rec[0].message) for k in loose)
+    # forty well-spread points of a curved law determine all four: no such warning
+    true = dict(mu_s=0.106, mu0=0.16, b=1.25, C=0.011)
+    I = np.geomspace(1e-4, 0.3, 40)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UndeterminedParameterWarning)
+        LocalRheology.fit(I, _synthetic(true, 1, 0.002, I), sigma=0.002)
+
+
 def test_fit_bad_input():
     with pytest.raises(ParameterError, match="sigma"):
         LocalRheology.fit([0.1, 0.2, 0.3, 0.4], [0.3] * 4, sigma=[0.1, 0, 0.1, 0.1])

@@ -58,6 +58,11 @@ class NonMonotonicRheologyWarning(RuntimeWarning):
     """A fitted mu_loc(I) decreases somewhere (its inverse is not single-valued)."""
 
 
+class UndeterminedParameterWarning(UserWarning):
+    """A fitted parameter is not determined by the points: its standard error is at least
+    its value (or it sits on its bound).  The fitted curve over the points still is."""
+
+
 def _check_params(mu_s, mu0, b, C):
     mu_s = check_number("mu_s", mu_s, 0.0, None)
     mu0 = check_number("mu0", mu0, 0.0, None)
@@ -342,6 +347,16 @@ class LocalRheology:
         out.fit_info = {"status": int(best.status), "message": str(best.message),
                         "success": bool(best.success), "cost": float(best.cost),
                         "chi2": float(chi2), "dof": int(dof), "nfev": int(best.nfev)}
+        loose = [(k, v, e) for k, v, e in zip(PARAM_NAMES, p, (out.stderr[k] for k in PARAM_NAMES))
+                 if not np.isfinite(e) or e >= abs(v)]
+        if loose:
+            warnings.warn(
+                "Eq. 5 fit: " + ", ".join(f"{k} = {v:.3g} ± {e:.2g}" for k, v, e in loose)
+                + f" {'is' if len(loose) == 1 else 'are'} not determined by these {I.size} points "
+                "(standard error at least the value): the fitted curve over the points is, "
+                f"{'this parameter is' if len(loose) == 1 else 'these parameters are'} not; compare "
+                "laws by mu_loc(I) over the points, not by this value", UndeterminedParameterWarning,
+                stacklevel=2)
         rng = out.non_monotonic_range()
         if rng is not None:
             warnings.warn(

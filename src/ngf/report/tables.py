@@ -19,7 +19,7 @@ def table2_rows(results):
         paper = res.get("paper") or {}
         se = loc.get("stderr", {}) or {}
         interval = A.get("interval") or [None, None]
-        row = {"mu_surf": res["mu_surf"], "A": A.get("A"), "A_low": interval[0], "A_high": interval[1],
+        row = {"mu_surf": res["mu_surf"], "fit_warnings": list(loc.get("warnings") or []), "A": A.get("A"), "A_low": interval[0], "A_high": interval[1],
                "A_status": A.get("status"), "A_rms_log_I": A.get("rms_log_I"), "A_verdict": A.get("verdict"),
                "annuli_steady": all(a.get("steady", False) for a in res.get("annular", [])),
                "planar_steady": res.get("planar_steady")}
@@ -57,7 +57,8 @@ def to_csv(rows):
         w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
         w.writeheader()
         for r in rows:
-            w.writerow({k: ("" if v is None else v) for k, v in r.items()})
+            w.writerow({k: ("" if v is None else "; ".join(v) if isinstance(v, list) else v)
+                        for k, v in r.items()})
     return buf.getvalue()
 
 
@@ -93,6 +94,10 @@ def to_markdown(rows):
                      f"{_f(r.get('A_rms_log_I'), 2)} | {r.get('A_verdict') or '–'} | "
                      f"{err('mu_s')} | {_f(r['paper_mu_s'])} | {_f(r['diff_mu_s'])} | {err('mu0')} | {_f(r['paper_mu0'])} | "
                      f"{err('b')} | {_f(r['paper_b'], 2)} | {err('C')} | {_f(r['paper_C'])} |")
+    notes = [(r["mu_surf"], w) for r in rows for w in r.get("fit_warnings") or []]
+    if notes:
+        lines += ["", "Warnings of the local fits (Eq. 5):", ""]
+        lines += [f"* μ_surf = {mu:g}: {w}" for mu, w in notes]
     return "\n".join(lines) + "\n"
 
 
