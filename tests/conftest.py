@@ -30,3 +30,33 @@ def pytest_terminal_summary(terminalreporter):
         terminalreporter.write_sep("-", "hostile input cases tried")
         for k, v in sorted(HOSTILE_COUNTS.items()):
             terminalreporter.write_line(f"{k}: {v}")
+
+
+def random_packing(n, L, H, seed, frac=1.0, p=None):
+    """Non-overlapping random disks in a strip [0, L) × [0, H], periodic in x."""
+    from ngf.dem.contact import GEOM_PLANAR, pack_params
+    from ngf.dem.state import place_without_overlap
+    from ngf.material import Material
+
+    rng = np.random.default_rng(seed)
+    d = rng.uniform(0.8, 1.2, n)
+    r = 0.5 * d * frac
+    pp = pack_params(Material(), 1e-4, 0.3, GEOM_PLANAR, L=L)
+    u = rng.random((400 * n, 2))
+    x, y, placed = place_without_overlap(r, u, GEOM_PLANAR, np.array([L, 0.0, H]),
+                                         np.array([0.0, L, 0.0, H]), np.zeros(0), np.zeros(0),
+                                         np.zeros(0), pp)
+    assert placed == n
+    return x, y, 0.5 * d, rng
+
+
+def dense_sim(sim_factory, mat, n=120, L=12.0, seed=3, integrator="verlet", skin=0.3,
+              dt_fraction=0.01, vscale=0.5):
+    """Disks placed at 80 % size then given full size: many overlaps, across the seam too."""
+    H = n * 0.796 / (L * 0.8)        # packing fraction 0.8 at full size
+    x, y, r, rng = random_packing(n, L, H, seed, frac=0.75)
+    vx = rng.normal(0, vscale, n)
+    vy = rng.normal(0, vscale, n)
+    w = rng.normal(0, vscale, n)
+    return sim_factory(x, y, vx, vy, w, r, mat, integrator=integrator, skin=skin, L=L,
+                       dt_fraction=dt_fraction)

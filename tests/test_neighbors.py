@@ -1,4 +1,5 @@
-"""The Verlet list against brute force, serial and threaded; the sharing of blocks among threads."""
+"""ngf.dem.neighbors (and workshare): the Verlet list against brute force, serial and threaded,
+the carry-over of the tangential history, the sharing of blocks among threads."""
 import numba
 import numpy as np
 import pytest
@@ -219,3 +220,16 @@ def test_history_follows_each_pair_of_grains_across_a_renumbering(threads):
             assert nl.gn[k] == pytest.approx(g0 + g1 * np.sqrt(1 / (st.inv_m[a] + st.inv_m[b])),
                                              rel=1e-14)
     assert kept > 0.9 * nl.npairs
+
+
+def test_history_carried_over_rebuild(sim_factory):
+    """A rebuild in the middle of a sticking contact keeps its tangential spring."""
+    mat = Material(mu_surf=10.0)
+    r = np.array([0.5, 0.5])
+    sim = sim_factory([0.0, 0.99], [0.0, 0.0], [0.0, 0.0], [0.2, -0.2], [0.0, 0.0], r, mat)
+    sim.advance(20)
+    k = 0
+    before = sim.nl.hist[k]
+    assert before != 0.0
+    sim.rebuild()
+    assert sim.nl.hist[k] == before

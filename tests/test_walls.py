@@ -7,6 +7,7 @@ import pytest
 from ngf.dem.walls import (N_W, N_WP, W_ANGLE, W_F1X, W_F1Y, W_F2X, W_F2Y, W_OMEGA, W_P2, W_RO,
                            W_RO_RATE, W_T1, W_T2, W_TOP_VX, W_TOP_VY, W_TOP_X, W_TOP_Y, WP_D, WP_GP,
                            WP_L, WP_PW, WP_R, WP_VW, move_walls, wall_loads)
+from ngf.material import Material
 from ngf.periodic import GEOM_ANNULAR, GEOM_PLANAR
 
 DT = 0.01
@@ -85,3 +86,31 @@ def test_wall_loads_sum_forces_and_torques_of_each_wall(geom):
     assert W[W_T2] == pytest.approx(np.sum(x[two] * fy[two] - y[two] * fx[two]))
     radial = np.sum((x[two] * fx[two] + y[two] * fy[two]) / np.hypot(x[two], y[two]))
     assert W[W_P2] == (pytest.approx(radial) if geom == GEOM_ANNULAR else 0.0)
+
+
+def test_disk_resting_on_wall_feels_its_weight(sim_factory):
+    """One disk under gravity on the bottom wall: the wall load equals m g."""
+    from ngf.dem.cells.free import FreeCell
+    from ngf.dem.run import Simulation
+    from ngf.dem.state import State
+
+    L = 20.0
+    nw = 10
+    wx = (np.arange(nw) + 0.5) * 2.0
+    x = np.concatenate([[wx[4] + 0.3], wx])
+    y = np.concatenate([[1.0 + 0.5 + 0.05], np.zeros(nw)])
+    rad = np.concatenate([[0.5], np.ones(nw)])
+    mass = np.concatenate([[1.0], np.full(nw, np.inf)])
+    body = np.concatenate([[0], np.ones(nw, np.int64)])
+    z = np.zeros(nw + 1)
+    st = State(x=x, y=y, vx=z.copy(), vy=z.copy(), w=z.copy(), rad=rad.copy(), rad_final=rad.copy(),
+               mass=mass, body=body, ranges=np.array([1, 1 + nw, 1 + nw]))
+    W = np.zeros(N_W)
+    wp = np.zeros(N_WP)
+    wp[WP_L], wp[WP_GP], wp[WP_D] = L, 1.0, 1.0
+    g = 0.5
+    sim = Simulation(FreeCell(L=L), Material(mu_surf=0.4), state=st, walls=(W, wp), gravity=(0.0, -g))
+    sim.advance(int(20.0 / sim.dt))
+    assert abs(sim.st.vy[0]) < 1e-9 and abs(sim.st.vx[0]) < 1e-9   # at rest, in a notch
+    assert sim.W[W_F1Y] == pytest.approx(-1.0 * g, rel=1e-9)
+    assert sim.W[W_F1X] == pytest.approx(0.0, abs=1e-9)

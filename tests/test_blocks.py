@@ -1,4 +1,5 @@
-"""The threaded engine gives the same numbers as the serial one, to the last bit."""
+"""ngf.dem.blocks and the threaded time loop: the same numbers as the serial ones, to the last bit,
+for any thread count and either block kernel."""
 import numba
 import numpy as np
 import pytest
