@@ -77,8 +77,7 @@ def sim_frame(fmt, sim):
     """The frame of a running :class:`~ngf.dem.run.Simulation` (full radii)."""
     st = sim.st
     n = st.n
-    L = sim.cell.width if sim.cell.kind == "planar" else None
-    box = box_of(sim.cell.kind, st.x[:n], st.y[:n], st.rad_final[:n], L)
+    box = box_of(sim.cell.kind, st.x[:n], st.y[:n], st.rad_final[:n], sim.cell.dump_period())
     return frame(fmt, sim.step, sim.step * sim.dt, st.gid[:n], st.body[:n], st.x[:n], st.y[:n], st.vx[:n],
                  st.vy[:n], st.w[:n], st.rad_final[:n], box)
 

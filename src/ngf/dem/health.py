@@ -87,22 +87,16 @@ def check(sim, initial_wall):
                                  f"{frac[k]:.1%} of their mean diameter (limit {MAX_OVERLAP:.0%}): "
                                  f"the time step is too large or the pressure too high")
     nf = st.n_flow
-    if cell.kind not in ("planar", "annular"):
+    if cell.across is None:
         return
     wall = cell.wall_position(sim.W)
-    if cell.kind == "planar":
-        y = st.y[:nf]
-        out = (y < 0.0) | (y > wall)
-        coord = y
-    elif cell.kind == "annular":
-        r = np.hypot(st.x[:nf], st.y[:nf])
-        out = (r < cell.R) | (r > wall)
-        coord = r
+    base = cell.wall_base
+    coord = cell.across(st.x[:nf], st.y[:nf])
+    out = (coord < base) | (coord > wall)
     if out.any():
         i = int(np.argmax(out))
         raise NumericalError(f"step {step}: grain {i} is outside the cell (at {coord[i]:.4g}, "
                              f"the controlled wall at {wall:.4g})")
-    base = 0.0 if cell.kind == "planar" else cell.R
     gap0 = initial_wall - base
     gap = wall - base
     if not math.isfinite(gap) or gap > WALL_RUNAWAY * gap0 or gap < 2.0:

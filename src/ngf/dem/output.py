@@ -138,6 +138,20 @@ class PlanarSampler(_BlockSampler):
 
     LOADS = ("F2X", "F2Y")
 
+    WALL_SLOTS = (W_TOP_X, W_TOP_Y, W_TOP_VY)     # the wall state on record
+
+    def series_variables(self, col, rec):
+        """The wall time series of the planar cell, from the record columns ``col``."""
+        return {
+            "wall_x": (rec, col["WX"], {"units": "d", "long_name": "top-wall travel"}),
+            "wall_y": (rec, col["WY"], {"units": "d", "long_name": "top-wall centre height"}),
+            "wall_vy": (rec, col["WVY"], {"units": "d sqrt(P_w/m)"}),
+            "wall_shear_force": (rec, col["F2X"], {"units": "P_w d", "long_name": "x load on the top wall, interval mean"}),
+            "wall_normal_force": (rec, col["F2Y"], {"units": "P_w d", "long_name": "y load on the top wall, interval mean"}),
+            "bottom_shear_force": (rec, col["F1X"], {"units": "P_w d"}),
+            "bottom_normal_force": (rec, col["F1Y"], {"units": "P_w d"}),
+        }
+
     def _grid(self):
         h = self.sim.cell.dy
         top = 1.25 * self.sim.W[W_TOP_Y] + 2.0
@@ -186,6 +200,19 @@ class AnnularSampler(_BlockSampler):
 
     LOADS = ("T1", "P2")
 
+    WALL_SLOTS = (W_ANGLE, W_RO, W_RO_RATE)      # the wall state on record
+
+    def series_variables(self, col, rec):
+        """The wall time series of the annulus, from the record columns ``col``."""
+        cell = self.sim.cell
+        return {
+            "wall_angle": (rec, col["WX"], {"units": "rad", "long_name": "inner-wall turn angle"}),
+            "Ro": (rec, col["WY"], {"units": "d", "long_name": "outer-wall radius"}),
+            "Ro_rate": (rec, col["WVY"], {"units": "d sqrt(P_w/m)"}),
+            "inner_torque": (rec, col["T1"], {"units": "P_w d²", "long_name": "torque on the inner wall, interval mean"}),
+            "outer_pressure": (rec, col["P2"] / (col["WY"] * cell.theta), {"units": "P_w", "long_name": "radial load on the outer wall per arc length, interval mean"}),
+        }
+
     def _grid(self):
         h = self.sim.cell.dr
         return np.arange(self.sim.cell.R, 1.1 * self.sim.W[W_RO] + 2.0 + h, h)
@@ -229,6 +256,8 @@ class AnnularSampler(_BlockSampler):
 
 
 LOAD_NAMES = ("F1X", "F1Y", "F2X", "F2Y", "T1", "T2", "P2")
+#: the sampler of each cell kind: the one place where the recorder looks at the kind
+SAMPLERS = {"planar": PlanarSampler, "annular": AnnularSampler}
 
 
 class RunRecorder:
@@ -236,10 +265,7 @@ class RunRecorder:
         self.sim = sim
         self.sch = sch
         cell = sim.cell
-        cls = AnnularSampler if cell.kind == "annular" else PlanarSampler
-        self.sampler = cls(sim, sch["per_block"], sch["interval"])
-        # the wall state on record: the moving walls' position, and the controlled wall's rate
-        self.wall_slots = (W_ANGLE, W_RO, W_RO_RATE) if cell.kind == "annular" else (W_TOP_X, W_TOP_Y, W_TOP_VY)
+        self.sampler = SAMPLERS[cell.kind](sim, sch["per_block"], sch["interval"])
         self.series = []
         self.grow_end = 0          # step at which the grains reached full size
         self.last_step = 0         # step of the previous record
@@ -253,7 +279,7 @@ class RunRecorder:
         sim = self.sim
         loads, nc = sim.take_loads()
         W = sim.W
-        a, b, c = getattr(self, "wall_slots", (0, 1, 3))     # (a recorder pickled before the names)
+        a, b, c = self.sampler.WALL_SLOTS    # the moving walls' position, the controlled wall's rate
         self.series.append([sim.step * sim.dt, W[a], W[b], W[c], *loads, nc])
         # the part of this record's interval inside the sampled stretch
         inside = sim.step - max(self.last_step, self.sch["sample_start"])
@@ -275,24 +301,7 @@ class RunRecorder:
         col = dict(zip(("t", "WX", "WY", "WVY", *LOAD_NAMES, "nc"), ser.T))
         data_vars = {"t": (rec, col["t"], {"units": "sqrt(m/P_w)", "long_name": "time at the end of the record interval"}),
                      "contacts": (rec, col["nc"], {"long_name": "touching pairs, interval mean"})}
-        if cell.kind == "annular":
-            data_vars.update({
-                "wall_angle": (rec, col["WX"], {"units": "rad", "long_name": "inner-wall turn angle"}),
-                "Ro": (rec, col["WY"], {"units": "d", "long_name": "outer-wall radius"}),
-                "Ro_rate": (rec, col["WVY"], {"units": "d sqrt(P_w/m)"}),
-                "inner_torque": (rec, col["T1"], {"units": "P_w d²", "long_name": "torque on the inner wall, interval mean"}),
-                "outer_pressure": (rec, col["P2"] / (col["WY"] * cell.theta), {"units": "P_w", "long_name": "radial load on the outer wall per arc length, interval mean"}),
-            })
-        else:
-            data_vars.update({
-                "wall_x": (rec, col["WX"], {"units": "d", "long_name": "top-wall travel"}),
-                "wall_y": (rec, col["WY"], {"units": "d", "long_name": "top-wall centre height"}),
-                "wall_vy": (rec, col["WVY"], {"units": "d sqrt(P_w/m)"}),
-                "wall_shear_force": (rec, col["F2X"], {"units": "P_w d", "long_name": "x load on the top wall, interval mean"}),
-                "wall_normal_force": (rec, col["F2Y"], {"units": "P_w d", "long_name": "y load on the top wall, interval mean"}),
-                "bottom_shear_force": (rec, col["F1X"], {"units": "P_w d"}),
-                "bottom_normal_force": (rec, col["F1Y"], {"units": "P_w d"}),
-            })
+        data_vars.update(self.sampler.series_variables(col, rec))
         smp = self.sampler
         window, transient = smp.split()
         coords = {}

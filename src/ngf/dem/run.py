@@ -160,7 +160,7 @@ class Simulation:
         self.st, self.W, self.wp = state, W, wp
         self.threads = resolve_threads(threads, state.n_flow)
         if sort is None:
-            sort = cell.kind in ("planar", "annular") and state.n_flow >= SORT_MIN_GRAINS
+            sort = cell.sorts and state.n_flow >= SORT_MIN_GRAINS
         self.sort = bool(sort)
         self.compact = bool(state.n_flow >= COMPACT_MIN_GRAINS if compact is None else compact)
         self.nl = NeighborList(state.n, self.skin)
@@ -309,14 +309,11 @@ def contact_pressure(sim):
     n = nl.npairs
     if n == 0:
         return 0.0
+    area = cell.area(sim.W)
+    if area is None:
+        return 0.0
     rows = nl.row[:n]
     virial = float(np.sum(nl.fn[:n] * (st.rad[rows] + st.rad[nl.nbr[:n]])))
-    if cell.kind == "planar":
-        area = cell.width * cell.wall_position(sim.W)
-    elif cell.kind == "annular":
-        area = 0.5 * cell.theta * (cell.wall_position(sim.W) ** 2 - cell.R ** 2)
-    else:
-        return 0.0
     return virial / (2.0 * area)
 
 

@@ -71,6 +71,10 @@ class AnnularCell:
 
     kind = "annular"
     geom = GEOM_ANNULAR
+    #: the inputs a warm start's file must share with this cell
+    SIZE_KEYS = ("R", "sector", "Ro_factor")
+    #: renumber the grains along a Hilbert curve at rebuilds (large cells; ngf.dem.run)
+    sorts = True
 
     def __post_init__(self):
         c = lambda name, *a, **k: object.__setattr__(self, name, check_number(name, getattr(self, name), *a, **k))  # noqa: E731
@@ -213,6 +217,23 @@ class AnnularCell:
 
     def wall_position(self, W):
         return W[W_RO]
+
+    @property
+    def wall_base(self):
+        """The fixed wall's position across the flow (the inner wall's radius)."""
+        return self.R
+
+    def area(self, W):
+        """The sector's area between the walls' centre lines."""
+        return 0.5 * self.theta * (self.wall_position(W) ** 2 - self.R ** 2)
+
+    def across(self, x, y):
+        """The coordinate across the flow (the distance from the axis)."""
+        return np.hypot(x, y)
+
+    def dump_period(self):
+        """No periodic box: the sector is closed by a rotation."""
+        return None
 
 
 @nb.njit(cache=True)

@@ -22,6 +22,14 @@ class FreeCell:
     kind = "free"
     geom = GEOM_PLANAR
     P_w = 1.0
+    sorts = False      # the engine's tests follow grains by index
+    across = None      # no walls: nothing to escape from
+
+    def area(self, W):
+        return None
+
+    def dump_period(self):
+        return None
 
     def check_engine(self, material, skin):
         if self.L <= 2 * (1 + material.polydispersity + skin):

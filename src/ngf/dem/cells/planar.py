@@ -86,6 +86,12 @@ class PlanarCell:
 
     kind = "planar"
     geom = GEOM_PLANAR
+    #: the inputs a warm start's file must share with this cell
+    SIZE_KEYS = ("width", "gap")
+    #: renumber the grains along a Hilbert curve at rebuilds (large cells; ngf.dem.run)
+    sorts = True
+    #: the fixed wall's position across the flow (the bottom wall's centres)
+    wall_base = 0.0
 
     def __post_init__(self):
         c = lambda name, *a, **k: object.__setattr__(self, name, check_number(name, getattr(self, name), *a, **k))  # noqa: E731
@@ -208,3 +214,15 @@ class PlanarCell:
 
     def wall_position(self, W):
         return W[W_TOP_Y]
+
+    def area(self, W):
+        """The area between the walls' centre lines."""
+        return self.width * self.wall_position(W)
+
+    def across(self, x, y):
+        """The coordinate across the flow (height y)."""
+        return y
+
+    def dump_period(self):
+        """The period of a dump frame's box along x."""
+        return self.width

@@ -87,8 +87,7 @@ def load_start(cell):
         raise ParameterError(f"start = {cell.start!r}: not an ngf run or state file ({type(exc).__name__})") from None
     if attrs.get("cell_kind") != cell.kind:
         raise ParameterError(f"start = {cell.start!r}: a {attrs.get('cell_kind')} state, not {cell.kind}")
-    keys = ("R", "sector", "Ro_factor") if cell.kind == "annular" else ("width", "gap")
-    for k in keys:
+    for k in cell.SIZE_KEYS:
         if not np.isclose(float(attrs.get(f"cell_{k}", np.nan)), float(getattr(cell, k)), rtol=1e-9):
             raise ParameterError(f"start = {cell.start!r}: made with {k} = {attrs.get(f'cell_{k}')!r}, "
                                  f"this cell has {k} = {getattr(cell, k)!r}")
