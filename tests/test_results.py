@@ -205,3 +205,16 @@ def test_A_fitted_again_from_a_result_folder(study, two):
     assert again.A == pytest.approx(direct.A, rel=1e-4)
     assert doc["result"]["A"]["A"] == pytest.approx(direct.A, rel=1e-4)
     assert "A_paper_law" in doc["result"]
+
+
+def test_law_gap_compares_the_local_laws_as_curves():
+    from ngf.report.tables import law_gap
+
+    paper = {"mu_s": 0.17, "mu0": 0.2, "b": 1.2, "C": 0.025}
+    assert law_gap(paper, paper) == 0.0
+    shifted = dict(paper, mu_s=0.18, mu0=0.21)          # the whole curve up by 0.01
+    assert abs(law_gap(shifted, paper) - 0.01) < 1e-12
+    # parameters far apart, curves close over the window (a degenerate fit): a small gap
+    degenerate = {"mu_s": 0.1703, "mu0": 0.4525, "b": 5.9e-24, "C": 0.1315}
+    assert law_gap(degenerate, paper) < 0.005
+    assert law_gap({"mu_s": 0.17}, paper) is None

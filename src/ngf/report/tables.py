@@ -9,6 +9,24 @@ PARAMS = ("A", "mu_s", "mu0", "b", "C")
 #: agreement with the paper's Table 2: |ours − paper| at most this (A also agrees when the
 #: paper's value lies inside our interval)
 AGREE = {"mu_s": 0.01, "mu0": 0.01, "b": 0.15, "A": 0.15}
+#: the calibration window of I (SPEC §7), over which the local laws are compared as curves
+WINDOW = (5e-4, 5e-2)
+
+
+def law_gap(local, paper, window=WINDOW, n=200):
+    """max |μ_loc,ours(I) − μ_loc,paper(I)| over ``window`` (log-spaced), or None: the laws
+    compared as curves, which stays meaningful where the fit's parameters are not determined."""
+    import numpy as np
+
+    from ngf.rheology import LocalRheology
+
+    try:
+        ours = LocalRheology(*(local[k] for k in ("mu_s", "mu0", "b", "C")))
+        theirs = LocalRheology(*(paper[k] for k in ("mu_s", "mu0", "b", "C")))
+    except (KeyError, TypeError, ValueError):
+        return None
+    I = np.geomspace(*window, n)
+    return float(np.max(np.abs(ours.mu(I) - theirs.mu(I))))
 
 
 def table2_rows(results):
@@ -36,6 +54,7 @@ def table2_rows(results):
             if k == "A" and ok is False and interval[0] is not None:
                 ok = interval[0] <= paper["A"] <= interval[1]
             row["agree_" + k] = ok
+        row["law_gap"] = law_gap(loc, paper) if loc and paper else None
         pl = res.get("A_paper_law") or {}
         row["A_paper_law"] = pl.get("A")
         row["A_paper_law_low"], row["A_paper_law_high"] = (pl.get("interval") or [None, None])[:2]
@@ -112,8 +131,8 @@ def extra_tables(results, rows=None):
     rows = table2_rows(results) if rows is None else rows
     out = ["Agreement with the paper's Table 2 (|Δμ_s| ≤ 0.01, |Δμ_0| ≤ 0.01, |Δb| ≤ 0.15, "
            "|ΔA| ≤ 0.15 or the paper's A inside our interval):", "",
-           "| μ_surf | μ_s | μ_0 | b | A | A with the paper's μ_loc (same annuli) | the paper's A inside it |",
-           "|---|---|---|---|---|---|---|"]
+           "| μ_surf | μ_s | μ_0 | b | A | max \\|Δμ_loc\\| over I = 5·10⁻⁴ … 5·10⁻² | A with the paper's μ_loc (same annuli) | the paper's A inside it |",
+           "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         pl = "–" if r["A_paper_law"] is None else (
             f"{r['A_paper_law']:.2f} [{r['A_paper_law_low']:.2f}, {r['A_paper_law_high']:.2f}]"
@@ -121,7 +140,7 @@ def extra_tables(results, rows=None):
         inside = None if r["A_paper_law_low"] is None or r["paper_A"] is None else (
             r["A_paper_law_low"] <= r["paper_A"] <= r["A_paper_law_high"])
         out.append(f"| {r['mu_surf']:g} | {_yes(r['agree_mu_s'])} | {_yes(r['agree_mu0'])} | {_yes(r['agree_b'])} | "
-                   f"{_yes(r['agree_A'])} | {pl} | {_yes(inside)} |")
+                   f"{_yes(r['agree_A'])} | {_f(r.get('law_gap'))} | {pl} | {_yes(inside)} |")
     out += ["", "Transients: the wall travel at which each run's window began (extended while its "
             "stationarity test failed), and whether the window passed the test:", "",
             "| μ_surf | run | window from travel | extensions | steady |", "|---|---|---|---|---|"]
