@@ -124,3 +124,28 @@ def test_contact_law_of_one_pair_is_frame_then_law():
     assert ok and (nx, ny, la, lb) == (f[0], f[1], f[3], f[4])
     assert (fn, ft, xi) == law(f[2], f[5], f[6], damping(ima, imb, p), xi0, p)
     assert contact_law(1.0, 0.1, 0, 0, 0, 0, 0.5, 0.5, 1.0, 1.0, 1.0, p)[0] is False   # apart
+
+
+def test_parameter_array_has_named_blocks_and_old_checkpoints_convert():
+    """The law's block, the run's settings and the cell's block; a Simulation pickled with the
+    layout before the blocks (no ``p_layout``) gets its array converted on loading."""
+    import pickle
+
+    from ngf.dem import PlanarCell
+    from ngf.dem.contact import LAYOUT1, N_LAW, P_DT, P_SKIN, law_params
+    from ngf.dem.run import Simulation
+    from ngf.periodic import P_CELL, P_GEOM, P_L, cell_params
+
+    mat = Material(mu_surf=0.3)
+    p = pack_params(mat, DT, 0.3, GEOM_PLANAR, L=12.0)
+    np.testing.assert_array_equal(p[:N_LAW], law_params(mat))
+    np.testing.assert_array_equal(p[P_CELL:], cell_params(GEOM_PLANAR, 12.0, 0.0))
+    assert (p[P_DT], p[P_SKIN], p[P_L], p[P_GEOM], p[P_MU]) == (DT, 0.3, 12.0, GEOM_PLANAR, 0.3)
+    sim = Simulation(PlanarCell(V=1.0, gap=10, width=12, exclude=2), mat, seed=1)
+    old = np.empty(len(LAYOUT1))
+    old[:] = sim.p[list(LAYOUT1)]                 # the same values in the old slots
+    state = dict(sim.__dict__, p=old)
+    del state["p_layout"]
+    back = Simulation.__new__(Simulation)
+    back.__setstate__(pickle.loads(pickle.dumps(state)))
+    np.testing.assert_array_equal(back.p, sim.p)

@@ -6,6 +6,7 @@ import pytest
 from conftest import dense_sim
 from ngf.dem.pairs import all_pairs_forces, list_forces
 from ngf.material import Material
+from ngf.periodic import P_L
 
 
 def test_neighbor_list_forces_equal_all_pairs_forces(sim_factory):
@@ -33,7 +34,7 @@ def oracle_verlet(sim, nsteps):
     st = sim.st
     n = st.n
     p = sim.p
-    L = p[7]
+    L = p[P_L]
     dt = sim.dt
     x, y, vx, vy, w = st.x.copy(), st.y.copy(), st.vx.copy(), st.vy.copy(), st.w.copy()
     hist = np.zeros((n, n, 3))
@@ -61,9 +62,9 @@ def test_neighbor_list_trajectory_equals_all_pairs_with_history(sim_factory, ski
     ref = oracle_verlet(sim, 600)
     sim.advance(600)
     assert sim.nl.builds >= 3
-    x = np.mod(sim.st.x, sim.p[7])
+    x = np.mod(sim.st.x, sim.p[P_L])
     dx = np.abs(x - ref[0])
-    dx = np.minimum(dx, sim.p[7] - dx)
+    dx = np.minimum(dx, sim.p[P_L] - dx)
     assert np.max(dx) < 1e-8
     np.testing.assert_allclose(sim.st.y, ref[1], atol=1e-8)
     np.testing.assert_allclose(sim.st.vx, ref[2], atol=1e-6)

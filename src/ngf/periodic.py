@@ -6,22 +6,35 @@ rotated by ``s Θ``, positions and vectors alike).  Both the DEM kernels (:mod:`
 the coarse-graining kernels (:mod:`ngf.measure`) need these images, and ``measure`` must not
 depend on the engine, so they live here.
 
-The geometry is read from four slots of the packed kernel parameter array (the rest of the
-array is the contact law's, :mod:`ngf.dem.contact`): ``P_L`` the planar period, ``P_COS`` and
-``P_SIN`` the cosine and sine of Θ, ``P_GEOM`` the geometry code.
+The geometry is read from the cell's block of the packed kernel parameter array (the law's
+and the run's blocks come before it, :mod:`ngf.dem.contact`): ``P_L`` the planar period,
+``P_COS`` and ``P_SIN`` the cosine and sine of Θ, ``P_GEOM`` the geometry code.
 """
 from __future__ import annotations
 
 import numba as nb
 
-# slots of the kernel parameter array that describe the periodic cell
-P_L = 7       # planar: period along x
-P_COS = 8     # annular: cos Θ (image rotation)
-P_SIN = 9     # annular: sin Θ
-P_GEOM = 11   # geometry code (GEOM_*)
+# the cell's block of the kernel parameter array (the law's and the run's come before it,
+# ngf.dem.contact), from slot P_CELL on
+P_CELL = 12
+P_L = P_CELL + 0      # planar: period along x
+P_COS = P_CELL + 1    # annular: cos Θ (image rotation)
+P_SIN = P_CELL + 2    # annular: sin Θ
+P_GEOM = P_CELL + 3   # geometry code (GEOM_*)
+N_CELL = 4
 
 GEOM_PLANAR = 0
 GEOM_ANNULAR = 1
+
+
+def cell_params(geom, L=0.0, theta=0.0):
+    """The cell's block: the planar period L, or the sector angle Θ (as cos, sin), and the
+    geometry code."""
+    import math
+
+    import numpy as np
+
+    return np.array([L, math.cos(theta), math.sin(theta), float(geom)])
 
 
 @nb.njit(cache=True, inline="always")

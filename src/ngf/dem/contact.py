@@ -25,7 +25,8 @@ The three steps of a touching pair are :func:`frame` (normal, overlap, lever arm
 velocities), :func:`law` (F_n, F_t and the new ξ) and :func:`forces` (the force and torques
 on the two grains).  :func:`contact_law` strings them together for one pair.
 
-Parameters are packed in a float64 array indexed by the ``P_*`` constants.
+Parameters are packed in a float64 array indexed by the ``P_*`` constants: the law's block
+(:func:`law_params`), the run's settings, the cell's geometry (:mod:`ngf.periodic`).
 """
 from __future__ import annotations
 
@@ -34,31 +35,40 @@ import math
 import numba as nb
 import numpy as np
 
-from ngf.periodic import (GEOM_ANNULAR, GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN,  # noqa: F401
-                          force_back, image_of)
+from ngf.periodic import (GEOM_ANNULAR, GEOM_PLANAR, N_CELL, P_CELL, P_COS, P_GEOM, P_L,  # noqa: F401
+                          P_SIN, cell_params, force_back, image_of)
 
-# indices into the parameter array
+# The kernel parameter array, in three named blocks: the contact law's (written by
+# law_params from a Material), the run's settings, the cell's geometry (ngf.periodic.cell_params).
+# One array, not three, because the kernels pass it down through inlined calls that may
+# take at most 30 arguments (see ngf.dem.integrators).
+# -- the contact law
 P_KN = 0      # normal stiffness
 P_KT = 1      # tangential stiffness
 P_MU = 2      # Coulomb coefficient
 P_G0 = 3      # damping: constant part
 P_G1 = 4      # damping: coefficient of sqrt(m_eff)
 P_CLAMP = 5   # 1.0: clamp F_n >= 0
-P_DT = 6      # time step
-# P_L = 7, P_COS = 8, P_SIN = 9: the periodic cell (ngf.periodic)
-P_SKIN = 10   # Verlet skin
-# P_GEOM = 11: geometry code (ngf.periodic)
-P_GX = 12     # body acceleration (gravity) on flowing grains, x
-P_GY = 13     # body acceleration, y
-P_CLAMP_FLOOR = 14   # lower bound of F_n: 0 with the clamp, -inf without
-P_KT_SAFE = 15       # k_t, or inf where k_t = 0 (so that a slip sets ξ = 0)
-N_PARAMS = 16
+P_CLAMP_FLOOR = 6    # lower bound of F_n: 0 with the clamp, -inf without
+P_KT_SAFE = 7        # k_t, or inf where k_t = 0 (so that a slip sets ξ = 0)
+N_LAW = 8
+# -- the run's settings
+P_DT = 8      # time step
+P_SKIN = 9    # Verlet skin
+P_GX = 10     # body acceleration (gravity) on flowing grains, x
+P_GY = 11     # body acceleration, y
+# -- the cell's geometry: P_L, P_COS, P_SIN, P_GEOM from P_CELL = 12 on (ngf.periodic)
+N_PARAMS = P_CELL + N_CELL
+#: the layout's version (a Simulation pickled with an older layout is converted on loading)
+LAYOUT = 2
+#: where each slot of layout 1 (before 15 Dec) went
+LAYOUT1 = (P_KN, P_KT, P_MU, P_G0, P_G1, P_CLAMP, P_DT, P_L, P_COS, P_SIN, P_SKIN, P_GEOM, P_GX,
+           P_GY, P_CLAMP_FLOOR, P_KT_SAFE)
 
 
-
-def pack_params(material, dt, skin, geom, L=0.0, theta=0.0, gravity=(0.0, 0.0)):
-    """Build the kernel parameter array from a Material and run settings."""
-    p = np.zeros(N_PARAMS)
+def law_params(material):
+    """The contact law's block of the parameter array, from a Material."""
+    p = np.zeros(N_LAW)
     g0, g1 = material.damping_law()
     p[P_KN] = material.kn
     p[P_KT] = material.kt
@@ -66,17 +76,23 @@ def pack_params(material, dt, skin, geom, L=0.0, theta=0.0, gravity=(0.0, 0.0)):
     p[P_G0] = g0
     p[P_G1] = g1
     p[P_CLAMP] = 1.0 if material.clamp else 0.0
-    p[P_DT] = dt
-    p[P_L] = L
-    p[P_COS] = math.cos(theta)
-    p[P_SIN] = math.sin(theta)
-    p[P_SKIN] = skin
-    p[P_GEOM] = geom
-    p[P_GX] = gravity[0]
-    p[P_GY] = gravity[1]
     p[P_CLAMP_FLOOR] = 0.0 if material.clamp else -math.inf
     p[P_KT_SAFE] = material.kt if material.kt > 0 else math.inf
     return p
+
+
+def pack_params(material, dt, skin, geom, L=0.0, theta=0.0, gravity=(0.0, 0.0)):
+    """The kernel parameter array: the law's block (:func:`law_params`), the run's settings
+    (Δt, skin, gravity) and the cell's geometry (:func:`ngf.periodic.cell_params`)."""
+    run = np.array([dt, skin, gravity[0], gravity[1]], float)
+    return np.concatenate([law_params(material), run, cell_params(geom, L, theta)])
+
+
+def from_layout1(p):
+    """A parameter array of layout 1 (checkpoints from before 15 Dec) in this layout."""
+    out = np.zeros(N_PARAMS)
+    out[list(LAYOUT1)] = p[:len(LAYOUT1)]
+    return out
 
 
 @nb.njit(cache=True, inline="always")

@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from ngf.dem.contact import P_GX, P_GY, pack_params
+from ngf.dem.contact import LAYOUT, P_GX, P_GY, pack_params
 from ngf.dem.integrators import ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance
 from ngf.dem.neighbors import NeighborList, spatial_keys, spatial_keys_threaded
 from ngf.dem.workshare import counters
@@ -150,6 +150,7 @@ class Simulation:
         self.integ = INTEGRATORS[integrator]
         self.dt = material.time_step(dt_fraction)
         L, theta = cell.period()
+        self.p_layout = LAYOUT
         self.p = pack_params(material, self.dt, self.skin, cell.geom, L=L, theta=theta,
                              gravity=tuple(float(g) for g in gravity))
         self.rng = np.random.default_rng(self.seed)
@@ -179,6 +180,11 @@ class Simulation:
     def __setstate__(self, state):
         """Unpickling (checkpoints): also a Simulation pickled before the compact kernel."""
         self.__dict__.update(state)
+        if "p_layout" not in state:     # pickled before the parameter array had named blocks
+            from ngf.dem.contact import LAYOUT, from_layout1
+
+            self.p = from_layout1(self.p)
+            self.p_layout = LAYOUT
         nl = self.nl
         if "compact" not in state:
             self.compact = self.st.n_flow >= COMPACT_MIN_GRAINS
