@@ -1,6 +1,7 @@
 """Table 2 under the three stress conventions, from the study's runs (analysis only).
 
     python validation/table2_stress.py --runs DIR        # DIR: the --out folder of the study
+    python validation/table2_stress.py --runs DIR --redo # also recompute the rows already written
 
 The paper does not say whether its planar stresses are per unit area of the cell (the
 continuum stress, ngf's default) or of the grains (σ/φ); its Table 2 fit of μ_loc matches
@@ -27,10 +28,17 @@ def main():
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", required=True)
+    ap.add_argument("--redo", action="store_true", help="recompute the materials already in the .json too")
     a = ap.parse_args()
     study = Campaign.preset("study")
+    old = HERE / "stress_conventions.json"
+    kept = [] if a.redo or not old.is_file() else json.loads(old.read_text())
+    done = {r["mu_surf"] for r in kept}
     rows = []
     for m in study.materials:
+        if m["mu_surf"] in done:
+            rows += [r for r in kept if r["mu_surf"] == m["mu_surf"]]
+            continue
         one = study.only(m)
         if not all(load_verified(run_path(a.runs, s), s) is not None for s in one.runs()):
             continue
