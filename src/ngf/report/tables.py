@@ -37,7 +37,7 @@ def table2_rows(results):
         paper = res.get("paper") or {}
         se = loc.get("stderr", {}) or {}
         interval = A.get("interval") or [None, None]
-        row = {"mu_surf": res["mu_surf"], "fit_warnings": list(loc.get("warnings") or []), "A": A.get("A"), "A_low": interval[0], "A_high": interval[1],
+        row = {"mu_surf": res["mu_surf"], "A": A.get("A"), "A_low": interval[0], "A_high": interval[1],
                "A_status": A.get("status"), "A_rms_log_I": A.get("rms_log_I"), "A_verdict": A.get("verdict"),
                "annuli_steady": all(a.get("steady", False) for a in res.get("annular", [])),
                "planar_steady": res.get("planar_steady")}
@@ -66,6 +66,7 @@ def table2_rows(results):
         row["A_first_window"] = first.get("A")
         runs = res.get("planar", []) + res.get("annular", [])
         row["longest_transient"] = max((r.get("window_start_travel") or 0.0 for r in runs), default=None)
+        row["fit_warnings"] = list(loc.get("warnings") or [])
         rows.append(row)
     return rows
 
