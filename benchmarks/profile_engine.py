@@ -124,7 +124,7 @@ def main():
         "list_check": t_check,
         "rebuild (amortised)": t_build / steps_per_build,
     }
-    per_step["pair_forces (rest)"] = t_step - sum(per_step.values())
+    per_step["forces (rest)"] = t_step - sum(per_step.values())
     out = {"cell": a.cell, "n_grains": st.n_flow, "integrator": a.integrator, "threads": sim.threads, "sort": sim.sort,
            "pairs_in_list": int(nl.npairs), "contacts": int(np.count_nonzero(nl.fn[:nl.npairs])),
            "steps_per_rebuild": steps_per_build, "step_s": t_step,
