@@ -53,6 +53,9 @@ for V in (0.5, 1.0, 2.0, 4.0):
 
 I = np.array([p["I"] for p in points])
 mu = np.array([p["mu"] for p in points])
+# Four short runs do not determine Eq. 5's four parameters: the fit says so in an
+# UndeterminedParameterWarning (the curve over the points is determined, its parameters are
+# not). The study preset's eight planar runs down to I ~ 7e-4 are what pin them.
 local = LocalRheology.fit(I, mu, sigma=np.array([p["mu_err"] for p in points]))
 print(local, local.stderr)
 
