@@ -66,6 +66,8 @@ def table2_rows(results):
         row["A_first_window"] = first.get("A")
         runs = res.get("planar", []) + res.get("annular", [])
         row["longest_transient"] = max((r.get("window_start_travel") or 0.0 for r in runs), default=None)
+        errs = sorted(q["mu_err"] for q in res.get("planar", []) if q.get("mu_err") is not None)
+        row["planar_mu_err"] = errs[len(errs) // 2] if errs else None     # the scale of law_gap
         row["fit_warnings"] = list(loc.get("warnings") or [])
         rows.append(row)
     return rows
@@ -132,7 +134,7 @@ def extra_tables(results, rows=None):
     rows = table2_rows(results) if rows is None else rows
     out = ["Agreement with the paper's Table 2 (|Δμ_s| ≤ 0.01, |Δμ_0| ≤ 0.01, |Δb| ≤ 0.15, "
            "|ΔA| ≤ 0.15 or the paper's A inside our interval):", "",
-           "| μ_surf | μ_s | μ_0 | b | A | max \\|Δμ_loc\\| over I = 5·10⁻⁴ … 5·10⁻² | A with the paper's μ_loc (same annuli) | the paper's A inside it |",
+           "| μ_surf | μ_s | μ_0 | b | A | max \\|Δμ_loc\\| over I = 5·10⁻⁴ … 5·10⁻² (the planar points' median σ_μ) | A with the paper's μ_loc (same annuli) | the paper's A inside it |",
            "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         pl = "–" if r["A_paper_law"] is None else (
@@ -141,7 +143,7 @@ def extra_tables(results, rows=None):
         inside = None if r["A_paper_law_low"] is None or r["paper_A"] is None else (
             r["A_paper_law_low"] <= r["paper_A"] <= r["A_paper_law_high"])
         out.append(f"| {r['mu_surf']:g} | {_yes(r['agree_mu_s'])} | {_yes(r['agree_mu0'])} | {_yes(r['agree_b'])} | "
-                   f"{_yes(r['agree_A'])} | {_f(r.get('law_gap'))} | {pl} | {_yes(inside)} |")
+                   f"{_yes(r['agree_A'])} | {_f(r.get('law_gap'))} ({_f(r.get('planar_mu_err'))}) | {pl} | {_yes(inside)} |")
     out += ["", "Transients: the wall travel at which each run's window began (extended while its "
             "stationarity test failed), and whether the window passed the test:", "",
             "| μ_surf | run | window from travel | extensions | steady |", "|---|---|---|---|---|"]
