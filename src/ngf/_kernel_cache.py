@@ -23,7 +23,7 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent
 KERNEL_PACKAGES = ("dem", "measure")
-KERNEL_MODULES = ("periodic.py",)   # kernel modules outside those packages (used by both)
+KERNEL_MODULES = ("periodic.py", "_compile.py")   # kernel modules and the compiler outside those packages
 KEEP = 4                    # source versions whose caches are kept
 _DIR = None
 

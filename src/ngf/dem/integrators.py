@@ -34,10 +34,9 @@ Accumulator array ``acc``: acc[0] += 1 per step, acc[1 + k] += W[W_F1X + k]
 """
 from __future__ import annotations
 
-import types
-
 import numba as nb
 
+from ngf._compile import specialise
 from ngf.dem.blocks import gather_cross, worker_blocks
 from ngf.dem.contact import P_DT, P_GEOM, P_GX, P_GY, P_SKIN
 from ngf.dem.walls import W_F1X, move_walls, wall_loads
@@ -131,16 +130,10 @@ def _constants(p):
 
 def _twice(f):
     """Compile the phase ``f`` twice: serially (``<name>_serial``, where ``prange`` is a plain
-    loop) and with threads (``<name>_threaded``, ``parallel=True``).  Each is its own function
-    object, named apart: numba's cache key does not include the compile flags, so two
-    dispatchers of one function object would share a cache entry."""
-    out = []
-    for parallel, tag in ((False, "serial"), (True, "threaded")):
-        g = types.FunctionType(f.__code__, f.__globals__, f"{f.__name__}_{tag}", f.__defaults__)
-        g.__qualname__ = g.__name__
-        g.__doc__ = f.__doc__
-        out.append(nb.njit(cache=True, parallel=parallel)(g))
-    return out
+    loop) and with threads (``<name>_threaded``, ``parallel=True``), each its own kernel
+    (:func:`ngf._compile.specialise`)."""
+    return [specialise(f, f"{f.__name__}_{tag}", parallel=parallel)
+            for parallel, tag in ((False, "serial"), (True, "threaded"))]
 
 
 def _open(nf, integ, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, xref, yref):
