@@ -60,3 +60,43 @@ def dense_sim(sim_factory, mat, n=120, L=12.0, seed=3, integrator="verlet", skin
     w = rng.normal(0, vscale, n)
     return sim_factory(x, y, vx, vy, w, r, mat, integrator=integrator, skin=skin, L=L,
                        dt_fraction=dt_fraction)
+
+
+CELL = dict(R=10.0, sector=0.25)      # a small annulus
+
+
+def packed(cell, seed=2):
+    """The cell's random start with full-size radii: a packing with many contacts."""
+    from ngf.dem.run import Simulation
+    from ngf.material import Material
+
+    sim = Simulation(cell, Material(mu_surf=0.4), seed=seed)
+    st = sim.st
+    st.rad[:] = st.rad_final * 1.0
+    sim.rebuild()
+    rng = np.random.default_rng(seed)
+    st.vx[: st.n_flow] = rng.normal(0, 0.3, st.n_flow)
+    st.vy[: st.n_flow] = rng.normal(0, 0.3, st.n_flow)
+    st.w[: st.n_flow] = rng.normal(0, 0.3, st.n_flow)
+    return sim
+
+
+def forces(sim):
+    """(fx, fy, tq) of the sim's state from its list, with fresh tangential springs."""
+    from ngf.dem.pairs import list_forces
+
+    st, nl = sim.st, sim.nl
+    fx, fy, tq = np.zeros(st.n), np.zeros(st.n), np.zeros(st.n)
+    h = np.zeros_like(nl.hist)
+    list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,
+                h, nl.fn, nl.ft, fx, fy, tq, sim.p)
+    return fx, fy, tq
+
+
+def window_mean(ds, name, t_steady):
+    """Time mean of an interval-mean series over the window t > t_steady (intervals weighted
+    by the part of their length inside it)."""
+    t = ds["t"].values
+    start = np.concatenate([[0.0], t[:-1]])
+    w = np.clip(t - np.maximum(start, t_steady), 0.0, None)
+    return float(np.sum(w * ds[name].values) / np.sum(w)), float(np.sum(w))

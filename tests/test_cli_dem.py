@@ -48,7 +48,7 @@ def test_planar_json_and_file(tmp_path, capsys):
     assert float(ds["bulk_mu"]) == pytest.approx(rec["mu"])
     assert float(ds["bulk_mu_total"]) == pytest.approx(rec["mu_total"])
     # the wall friction is the ratio of the top-wall loads' time means over the window
-    from test_annular import window_mean
+    from conftest import window_mean
 
     dt = a["dt"]
     t_steady = round(a["cell_travel_steady"] / a["cell_V"] / dt) * dt

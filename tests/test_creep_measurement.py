@@ -1,5 +1,5 @@
-"""Creep measured without bias: window-mean profiles, jackknife errors, the noise floor of I,
-and the mean flow from the grains' displacements (issue: a calibrated A you can trust)."""
+"""Creep measured without bias: window-mean profiles, jackknife errors, the noise floor of I
+(issue: a calibrated A you can trust); the displacement sums themselves are tested in test_cg."""
 import math
 
 import numpy as np
@@ -7,7 +7,6 @@ import pytest
 import xarray as xr
 
 from ngf.measure import planar_bulk, radial_profiles
-from ngf.measure.profiles import radial_displacement_sums, strip_displacement_sums
 
 R, V, LAM, MU_W = 25.0, 2.5, 3.0, 0.5
 
@@ -120,57 +119,6 @@ def test_bootstrap_replicates_are_profiles_of_resampled_blocks():
     np.testing.assert_array_equal(p["I_boot"], q["I_boot"])     # seeded
     k = np.argmin(abs(p["r"] - (R + 20)))
     assert 0.5 < np.std(p["I_boot"][:, k]) / p["I_err"][k] < 1.5
-
-
-def test_displacement_flow_of_a_rigid_rotation_is_exact_across_the_seam():
-    """Grains turning rigidly at Ω, some across the seam between snapshots: the displacement
-    flow is Ω r to rounding, however the grains were wrapped."""
-    rng = np.random.default_rng(0)
-    theta = math.pi / 2
-    n = 400
-    rr = rng.uniform(12, 28, n)
-    th = rng.uniform(0, theta, n)
-    rad = rng.uniform(0.4, 0.6, n)
-    om, dt = 0.01, 3.0
-    x0, y0 = rr * np.cos(th), rr * np.sin(th)
-    th1 = th + om * dt
-    th1 = np.where(th1 >= theta, th1 - theta, th1)       # wrapped into the sector
-    x1, y1 = rr * np.cos(th1), rr * np.sin(th1)
-    gid = rng.permutation(n)                              # renumbered since the last snapshot
-    px, py = np.empty(n), np.empty(n)
-    px[gid], py[gid] = x0, y0
-    rg = np.arange(14.0, 26.0, 0.1)
-    out = np.zeros((2, rg.size))
-    radial_displacement_sums(rg, n, x1, y1, gid, px, py, rad, theta, out)
-    v = out[1] / (dt * out[0])
-    # Eq. 7 with the centre velocity Ω r_i of each grain, written out independently
-    cs = (rg[None, :] ** 2 + rr[:, None] ** 2 - rad[:, None] ** 2) / (2 * rr[:, None] * rg[None, :])
-    psi = np.where(cs < 1, 2 * np.arccos(np.clip(cs, -1, 1)), 0.0)
-    expect = (2 * np.sin(psi / 2) * om * rr[:, None]).sum(0) / psi.sum(0)
-    ok = out[0] > 0.5
-    np.testing.assert_allclose(v[ok], expect[ok], rtol=1e-9)
-    np.testing.assert_allclose(v[ok], om * rg[ok], rtol=0.03)          # ≈ Ω r
-    np.testing.assert_array_equal(px[gid], x1)            # reference positions now the current ones
-
-
-def test_planar_displacement_flow_of_a_uniform_shear_is_exact_across_the_period():
-    rng = np.random.default_rng(1)
-    L, n, dt, gd = 20.0, 500, 2.0, 0.05
-    y = rng.uniform(2, 28, n)
-    x0 = rng.uniform(0, L, n)
-    x1 = np.mod(x0 + gd * y * dt, L)
-    rad = np.full(n, 0.5)
-    gid = np.arange(n)
-    px, py = x0.copy(), y.copy()
-    yg = np.arange(4.0, 26.0, 0.1)
-    out = np.zeros((2, yg.size))
-    strip_displacement_sums(yg, n, x1, y, gid, px, py, rad, L, out)
-    v = out[1] / (dt * out[0])
-    ok = out[0] > 1.0
-    # chord-weighted mean of γ̇ y_i over the grains at height y: γ̇ y up to the width of a chord
-    np.testing.assert_allclose(v[ok], gd * yg[ok], atol=gd * 0.5)
-    slope = np.polyfit(yg[ok], v[ok], 1)[0]
-    assert slope == pytest.approx(gd, rel=0.02)
 
 
 def test_planar_bulk_uses_window_means():

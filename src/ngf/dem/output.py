@@ -17,7 +17,7 @@ judged and any later window can be analysed.
 Mean flow.  Beside the snapshot means of the velocity (Eq. 7 at each snapshot,
 ``v_theta`` / ``v_x``), every block holds the time mean of the flow from the grains'
 displacements between consecutive snapshots (``v_theta_disp`` / ``v_x_disp``,
-:func:`ngf.measure.profiles.radial_displacement_sums`): each grain's velocity is
+:mod:`ngf.measure.cg`): each grain's velocity is
 integrated over every step, so the thermal noise of the snapshots averages out and the
 slow creep far from the driving wall is resolved.
 """
@@ -27,9 +27,8 @@ import numpy as np
 
 from ngf import __version__
 from ngf.dem.walls import W_ANGLE, W_RO, W_RO_RATE, W_TOP_VY, W_TOP_X, W_TOP_Y
-from ngf.measure import profiles as pr
-from ngf.measure.profiles import (grain_stress, kinetic_stress, radial_displacement_sums,
-                                  radial_sums, strip_displacement_sums, strip_profiles)
+from ngf.measure import cg
+from ngf.measure.profiles import grain_stress, kinetic_stress
 
 
 KINETIC = "kinetic (streaming) stress {} about the block's mean flow (compression > 0)"
@@ -41,7 +40,7 @@ class _Block:
 
     def __init__(self, n_rows, n_grid, n_loads):
         self.sums = np.zeros((n_rows, n_grid))
-        self.disp = np.zeros((2, n_grid))
+        self.disp = np.zeros((cg.FLOW_ROWS, n_grid))
         self.nsnap = 0
         self.load_sums = np.zeros(n_loads)
         self.load_steps = 0
@@ -57,10 +56,22 @@ class _BlockSampler:
     the records, weighted by their lengths), not sampled at the snapshots: the load on a
     wall of rigid grains fluctuates by several times its mean from step to step.  Records
     fall on the snapshot steps, so each record interval lies inside one block.
+
+    The profiles are the sums of :mod:`ngf.measure.cg` for the sampler's ``GEOMETRY``, over
+    lines of measure ``norm`` (the cell's width or sector angle).
     """
 
     LOADS = ()
-    ROWS = 13
+    GEOMETRY = None
+    OLD_ROWS = ()      # where each row of the sums was in the 13 rows of ngf ≤ 15 Dec 2026
+
+    def __setstate__(self, state):
+        """Unpickling (checkpoints): block sums in the rows of the samplers before
+        :mod:`ngf.measure.cg` are put in its rows."""
+        self.__dict__.update(state)
+        for b in self.blocks + ([self.cur] if self.cur is not None else []):
+            if b.sums.shape[0] == 13 and cg.N_ROWS != 13:
+                b.sums = b.sums[list(self.OLD_ROWS)]
 
     def __init__(self, sim, per_block, interval_steps):
         self.sim = sim
@@ -94,8 +105,10 @@ class _BlockSampler:
         b = self._current()
         sig = grain_stress(st.x, st.y, st.rad, st.rad_final, nl.start, nl.nbr, nl.img, nl.fn,
                            nl.ft, sim.p)
-        b.sums += self._profiles(sig)
-        self._displacements(b.disp)
+        b.sums += self.GEOMETRY.sums(self.grid, st.n_flow, st.x, st.y, st.rad_final, st.vx, st.vy, st.w,
+                                     sig, st.mass, self.norm, True)
+        self.GEOMETRY.flow_sums(self.grid, st.n_flow, st.x, st.y, st.gid, self.px, self.py, st.rad_final,
+                                self.norm, b.disp)
         b.wall += sim.cell.wall_position(sim.W)     # the controlled wall
         b.nsnap += 1
         if b.nsnap == self.per_block:
@@ -106,7 +119,7 @@ class _BlockSampler:
     # -- helpers -------------------------------------------------------------------------
     def _current(self):
         if self.cur is None:
-            self.cur = _Block(self.ROWS, self.grid.size, len(self.LOADS))
+            self.cur = _Block(cg.N_ROWS, self.grid.size, len(self.LOADS))
         return self.cur
 
     def _load_means(self, blocks):
@@ -129,14 +142,23 @@ class _BlockSampler:
     def _stack(self, blocks):
         """(snapshots per block as a column, the summed profile rows) of ``blocks``."""
         n = np.array([b.nsnap for b in blocks], float)[:, None]
-        s = np.array([b.sums for b in blocks]).reshape(len(blocks), self.ROWS, self.grid.size)
+        s = np.array([b.sums for b in blocks]).reshape(len(blocks), cg.N_ROWS, self.grid.size)
         return n, s
+
+    @staticmethod
+    def _flow(s):
+        """The velocity profile along the flow at the snapshots (Eq. 7): FLOW / WEIGHT."""
+        wt = s[:, cg.WEIGHT]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(wt > 0, s[:, cg.FLOW] / np.where(wt > 0, wt, 1), np.nan)
 
 
 class PlanarSampler(_BlockSampler):
     """Chord-weighted profiles across the gap, summed per block; top-wall loads per block."""
 
     LOADS = ("F2X", "F2Y")
+    GEOMETRY = cg.PLANAR
+    OLD_ROWS = (0, 3, 1, 6, 5, 4, 7, 9, 8, 12, 11, 10)
 
     WALL_SLOTS = (W_TOP_X, W_TOP_Y, W_TOP_VY)     # the wall state on record
 
@@ -157,33 +179,25 @@ class PlanarSampler(_BlockSampler):
         top = 1.25 * self.sim.W[W_TOP_Y] + 2.0
         return np.arange(0.0, top + h, h)
 
-    def _profiles(self, sig):
-        st = self.sim.st
-        return strip_profiles(self.grid, st.n_flow, st.y, st.rad_final, st.vx, st.vy, st.w, sig,
-                              st.mass, self.sim.cell.width, True)
-
-    def _displacements(self, out):
-        st = self.sim.st
-        strip_displacement_sums(self.grid, st.n_flow, st.x, st.y, st.gid, self.px, self.py,
-                                st.rad_final, self.sim.cell.width, out)
+    @property
+    def norm(self):
+        return self.sim.cell.width
 
     def variables(self, blocks):
         n, s = self._stack(blocks)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            wt = s[:, pr.S_WEIGHT]
-            vx = np.where(wt > 0, s[:, pr.S_FLOW] / np.where(wt > 0, wt, 1), np.nan)
-        kxx, kxy, kyy = kinetic_stress(s)
+        vx = self._flow(s)
+        kyy, kxy, kxx = kinetic_stress(s)
         fx, fy = self._load_means(blocks).T
         nsnap = n[:, 0]
         dims = ("block", "y")
         return {
-            "phi": (dims, s[:, pr.S_PHI] / n, {"long_name": "packing fraction"}),
+            "phi": (dims, s[:, cg.PHI] / n, {"long_name": "packing fraction"}),
             "v_x": (dims, vx, {"long_name": "mean velocity along the flow at the snapshots (Eq. 7, rigid-body field)",
                                "units": "d sqrt(P_w/m)"}),
             "v_x_disp": (dims, self._disp_velocity(blocks), {"long_name": DISP.format("x"), "units": "d sqrt(P_w/m)"}),
-            "sigma_xx": (dims, s[:, pr.S_XX] / n, {"long_name": "contact stress xx (compression > 0)", "units": "P_w"}),
-            "sigma_xy": (dims, s[:, pr.S_XY] / n, {"long_name": "contact shear stress (symmetric part)", "units": "P_w"}),
-            "sigma_yy": (dims, s[:, pr.S_YY] / n, {"long_name": "contact stress yy (compression > 0)", "units": "P_w"}),
+            "sigma_xx": (dims, s[:, cg.T_FF] / n, {"long_name": "contact stress xx (compression > 0)", "units": "P_w"}),
+            "sigma_xy": (dims, s[:, cg.T_AF] / n, {"long_name": "contact shear stress (symmetric part)", "units": "P_w"}),
+            "sigma_yy": (dims, s[:, cg.T_AA] / n, {"long_name": "contact stress yy (compression > 0)", "units": "P_w"}),
             "sigma_k_xx": (dims, kxx / n, {"long_name": KINETIC.format("xx"), "units": "P_w"}),
             "sigma_k_xy": (dims, kxy / n, {"long_name": KINETIC.format("xy"), "units": "P_w"}),
             "sigma_k_yy": (dims, kyy / n, {"long_name": KINETIC.format("yy"), "units": "P_w"}),
@@ -199,6 +213,8 @@ class AnnularSampler(_BlockSampler):
     and the inner-wall torque and outer-wall load per block."""
 
     LOADS = ("T1", "P2")
+    GEOMETRY = cg.ANNULAR
+    OLD_ROWS = (0, 2, 1, 3, 5, 4, 7, 8, 9, 10, 11, 12)
 
     WALL_SLOTS = (W_ANGLE, W_RO, W_RO_RATE)      # the wall state on record
 
@@ -217,34 +233,26 @@ class AnnularSampler(_BlockSampler):
         h = self.sim.cell.dr
         return np.arange(self.sim.cell.R, 1.1 * self.sim.W[W_RO] + 2.0 + h, h)
 
-    def _profiles(self, sig):
-        st, cell = self.sim.st, self.sim.cell
-        return radial_sums(self.grid, st.n_flow, st.x, st.y, st.rad_final, st.vx, st.vy, st.w, sig,
-                           st.mass, cell.theta, True)
-
-    def _displacements(self, out):
-        st = self.sim.st
-        radial_displacement_sums(self.grid, st.n_flow, st.x, st.y, st.gid, self.px, self.py,
-                                 st.rad_final, self.sim.cell.theta, out)
+    @property
+    def norm(self):
+        return self.sim.cell.theta
 
     def variables(self, blocks):
         n, s = self._stack(blocks)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            wt = s[:, pr.R_WEIGHT]
-            vt = np.where(wt > 0, s[:, pr.R_FLOW] / np.where(wt > 0, wt, 1), np.nan)
+        vt = self._flow(s)
         krr, krt, ktt = kinetic_stress(s)
         torque, radial = self._load_means(blocks).T
         nsnap = n[:, 0]
         dims = ("block", "r")
         return {
-            "phi": (dims, s[:, pr.R_PHI] / n, {"long_name": "packing fraction"}),
+            "phi": (dims, s[:, cg.PHI] / n, {"long_name": "packing fraction"}),
             "v_theta": (dims, vt, {"long_name": "orthoradial velocity at the snapshots (Eq. 7, rigid-body field)",
                                    "units": "d sqrt(P_w/m)"}),
             "v_theta_disp": (dims, self._disp_velocity(blocks), {"long_name": DISP.format("orthoradial"),
                                                                   "units": "d sqrt(P_w/m)"}),
-            "sigma_rr": (dims, s[:, pr.R_RR] / n, {"long_name": "contact stress rr (Eq. 9, compression > 0)", "units": "P_w"}),
-            "sigma_tt": (dims, s[:, pr.R_TT] / n, {"long_name": "contact stress θθ", "units": "P_w"}),
-            "sigma_rt": (dims, s[:, pr.R_RT] / n, {"long_name": "contact stress rθ (symmetric part)", "units": "P_w"}),
+            "sigma_rr": (dims, s[:, cg.T_AA] / n, {"long_name": "contact stress rr (Eq. 9, compression > 0)", "units": "P_w"}),
+            "sigma_tt": (dims, s[:, cg.T_FF] / n, {"long_name": "contact stress θθ", "units": "P_w"}),
+            "sigma_rt": (dims, s[:, cg.T_AF] / n, {"long_name": "contact stress rθ (symmetric part)", "units": "P_w"}),
             "sigma_k_rr": (dims, krr / n, {"long_name": KINETIC.format("rr"), "units": "P_w"}),
             "sigma_k_tt": (dims, ktt / n, {"long_name": KINETIC.format("θθ"), "units": "P_w"}),
             "sigma_k_rt": (dims, krt / n, {"long_name": KINETIC.format("rθ"), "units": "P_w"}),

@@ -1,4 +1,5 @@
-"""Two-disk collisions against exact solutions of the contact law (SPEC §2)."""
+"""ngf.material: the contact parameters (k_n, γ, clamp, μ) checked by two-disk collisions
+against exact solutions of the contact law (SPEC §2)."""
 import math
 
 import numpy as np
