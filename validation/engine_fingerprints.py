@@ -8,7 +8,10 @@ k_t = 0, large cells with the defaults (sorted, compact, blocks of 1,024), whole
 (``run()``, data checksums) and the O(N²) oracle.  Prints one line per case: its name and the
 first 20 hex digits of a SHA-256 over its state arrays, wall state, accumulators and list.
 ``engine_fingerprints.txt`` holds the lines of the engine before the refactor of 15 Dec
-(3a5cc37), which the refactor reproduces line for line.  Seconds with a warm numba cache,
+(3a5cc37), which the refactor reproduces line for line, except the four ``run`` lines: they
+hash whole run files, whose profiles the composed coarse-graining (``ngf.measure.cg``)
+changed by rounding (at most 6e-15 of a variable's largest value; the trajectories and wall
+records identical: ``validation/cg_compare.py --base 6b18a4c``), and hold its lines since.  Seconds with a warm numba cache,
 about 2 minutes with a cold one.
 """
 import hashlib
