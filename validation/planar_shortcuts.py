@@ -142,6 +142,18 @@ def _points(out):
     return lines
 
 
+def _moves(a, b):
+    """Each Eq. 5 parameter's move from fit ``a`` to fit ``b`` in units of ``a``'s standard
+    error, as table cells, and whether every one is within one error."""
+    moves, ok = [], True
+    for k in ("mu_s", "mu0", "b", "C"):
+        e = a["stderr"][k]
+        z = (b[k] - a[k]) / e if e > 0 else float("inf")
+        ok = ok and abs(z) <= 1.0
+        moves.append(f"{a[k]:.3g} → {b[k]:.3g} ({z:+.1f} σ)")
+    return moves, ok
+
+
 def cmd_lowest_v(args):
     """The study without its lowest V: every committed row fitted again from its result folder
     with and without the planar run at V = args.V, and A refitted on the same annuli."""
@@ -166,12 +178,8 @@ def cmd_lowest_v(args):
         row = {"mu_surf": r["mu_surf"], "A_all": Aa, "A_without": Ab, "A_interval": [lo, hi],
                "all": a, "without": b}
         inside_A = Ab is not None and lo <= Ab <= hi
-        moves, ok = [], inside_A
-        for k in ("mu_s", "mu0", "b", "C"):
-            e = a["stderr"][k]
-            z = (b[k] - a[k]) / e if e > 0 else float("inf")
-            ok = ok and abs(z) <= 1.0
-            moves.append(f"{a[k]:.3g} → {b[k]:.3g} ({z:+.1f} σ)")
+        moves, ok = _moves(a, b)
+        ok = ok and inside_A
         row["inside"] = ok
         rows.append(row)
         lines.append(f"| {r['mu_surf']:g} | {Aa:.2f} | {'–' if Ab is None else f'{Ab:.2f}'} | "
@@ -218,12 +226,8 @@ def cmd_with_v(args):
         (a, Aa), (b, Ab) = fits["study"], fits["with"]
         lo, hi = r["A"]["interval"]
         inside_A = Ab is not None and lo <= Ab <= hi
-        moves, ok = [], inside_A
-        for k in ("mu_s", "mu0", "b", "C"):
-            e = a["stderr"][k]
-            z = (b[k] - a[k]) / e if e > 0 else float("inf")
-            ok = ok and abs(z) <= 1.0
-            moves.append(f"{a[k]:.3g} → {b[k]:.3g} ({z:+.1f} σ)")
+        moves, ok = _moves(a, b)
+        ok = ok and inside_A
         rows.append({"mu_surf": mu, "point": point, "A_study": Aa, "A_with": Ab, "A_interval": [lo, hi],
                      "study": a, "with": b, "inside": ok})
         steady = point.get("steady")
