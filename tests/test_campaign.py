@@ -225,6 +225,80 @@ def test_bad_campaign_file_exit_2_nothing_run(tmp_path, capsys, edit, needle):
     assert not out.exists()
 
 
+#: TINY for two materials, with overrides for one run of each kind of the second
+OVERRIDDEN = TINY.read_text().replace("[[material]]\nmu_surf = 0.4",
+                                      "[[material]]\nmu_surf = 0.4\n\n[[material]]\nmu_surf = 0.2") + """
+[[override]]
+mu_surf = 0.2
+cell = "annular"
+R = 10.0
+travel_steady = 30.0
+
+[[override]]
+mu_surf = 0.2
+cell = "planar"
+V = 2.0
+travel_average = 6.0
+"""
+
+
+def test_override_changes_only_the_runs_it_names():
+    from ngf.report import results as rf
+
+    c = Campaign.from_toml(OVERRIDDEN)
+    plain = Campaign.from_toml(OVERRIDDEN.split("[[override]]")[0])
+    changed = [(a, b) for a, b in zip(plain.runs(), c.runs()) if a != b]
+    assert [(b["material"]["mu_surf"], b["kind"]) for _, b in changed] == [(0.2, "planar"), (0.2, "annular")]
+    (p0, p1), (a0, a1) = changed
+    assert p1["cell"]["V"] == 2.0 and p1["cell"]["travel_average"] == 6.0
+    assert {k: v for k, v in p1["cell"].items() if k != "travel_average"} == \
+        {k: v for k, v in p0["cell"].items() if k != "travel_average"}
+    assert a1["cell"] == {**a0["cell"], "travel_steady": 30.0}
+    assert run_path(Path("."), a1) != run_path(Path("."), a0)       # its own cache file
+    # one material's campaign keeps its overrides, and the file round-trips
+    hi, lo = c.only(c.materials[0]), c.only(c.materials[1])
+    assert hi.overrides == [] and len(lo.overrides) == 2 and lo.runs() == c.runs()[len(hi.runs()):]
+    assert hi.runs() == plain.only(plain.materials[0]).runs()
+    assert rf._spec_key(hi) == rf._spec_key(plain.only(plain.materials[0]))
+    assert rf._spec_key(lo) != rf._spec_key(plain.only(plain.materials[1]))
+    assert Campaign.from_toml(c.to_toml()).to_dict() == c.to_dict()
+    assert "override" not in plain.to_dict()
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (("mu_surf = 0.2\ncell = \"annular\"", "mu_surf = 0.3\ncell = \"annular\""),
+     "override[0].mu_surf = 0.3: not one of the campaign's materials (0.4, 0.2)"),
+    (("R = 10.0\ntravel_steady", "R = 11.0\ntravel_steady"), "override[0].R = 11.0: not the R of an [[annular]] table (10)"),
+    (("V = 2.0\ntravel_average", "V = 3.0\ntravel_average"), "override[1].V = 3.0: not one of planar.V"),
+    (("V = 2.0\ntravel_average", "R = 10.0\ntravel_average"), "override[1]: a planar override picks its run by V"),
+    (("cell = \"annular\"", "cell = \"hopper\""), "override[0].cell = 'hopper': allowed values"),
+    (("travel_steady = 30.0", "sector = 0.5"), "override[0].sector: unknown key"),
+    (("travel_average = 6.0", ""), "override[1]: changes nothing"),
+    (("travel_steady = 30.0", "travel_steady = -1.0"), "travel_steady = -1.0"),
+])
+def test_bad_override_one_line_exit_2(tmp_path, capsys, edit, needle):
+    f = tmp_path / "c.toml"
+    assert edit[0] in OVERRIDDEN
+    f.write_text(OVERRIDDEN.replace(*edit, 1))
+    out = tmp_path / "out"
+    assert cli(["reproduce", "--campaign", str(f), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err, err
+    assert not out.exists()
+
+
+def test_planar_runs_with_a_longer_transient_keep_their_room_to_be_extended():
+    d = Campaign.from_toml(TINY.read_text()).to_dict()
+    d["planar"].update(steady="test", travel_max=20.0, t_min=3.0)      # V t_min > 4 from V = 2
+    runs = [s["cell"] for s in Campaign.from_dict(d).runs() if s["kind"] == "planar"]
+    room = [c["travel_max"] - c["travel_steady"] - c["travel_average"] for c in runs]
+    assert [c["travel_steady"] for c in runs] == [4.0, 4.0, 6.0, 12.0]
+    assert room == [12.0] * 4                                  # 20 - 4 - 4 at every V
+    d["planar"]["steady"] = "fixed"                            # no extensions: the cap as before
+    runs = [s["cell"] for s in Campaign.from_dict(d).runs() if s["kind"] == "planar"]
+    assert [c["travel_max"] for c in runs] == [20.0, 20.0, 20.0, 20.0]
+
+
 def test_unknown_preset_and_bad_workers(tmp_path, capsys):
     out = tmp_path / "o"
     assert cli(["reproduce", "--preset", "huge", "--out", str(out)]) == 2

@@ -16,6 +16,12 @@ A campaign is a TOML file and the same thing as a :class:`Campaign` object::
                           transients, transient_window (A from the windows of that length
                           starting at each of these wall travels, cut from the runs' records),
                           batches (0: the annuli's blocks; k: merged into k batches first)
+    [[override]]          one material's runs of one cell with a protocol of their own:
+                          mu_surf, cell ("planar" | "annular"), R (annular) or V (planar) to
+                          pick one run (all of that cell when absent), and any of
+                          travel_steady, travel_average, travel_max, n_snapshots, n_blocks
+                          (a material whose creeping zone needs a longer transient, say: only
+                          the runs it names change, and with them their cache files)
 
 Every key is checked: an unknown key, a wrong type or an out-of-range value
 raises :class:`ngf.errors.ParameterError` naming the key and what is allowed.
@@ -53,8 +59,12 @@ CALIBRATION_KEYS = {"I_range": ("floats", [5e-4, 5e-2]), "bc": (str, "dirichlet"
                     "A_bounds": ("floats", [0.05, 5.0]), "stress": (str, "contact"),
                     "average": (str, "area"), "transients": ("floats0", []),
                     "transient_window": (float, 200.0), "batches": (int, 0)}
+#: the keys an [[override]] may change (the selectors mu_surf, cell, R and V pick the runs)
+OVERRIDE_KEYS = {"travel_steady": float, "travel_average": float, "travel_max": float,
+                 "n_snapshots": int, "n_blocks": int}
+OVERRIDE_SELECTORS = {"mu_surf": float, "cell": str, "R": float, "V": float}
 SECTIONS = {"campaign": CAMPAIGN_KEYS, "material": MATERIAL_KEYS, "planar": PLANAR_KEYS,
-            "annular": ANNULAR_KEYS, "calibration": CALIBRATION_KEYS}
+            "annular": ANNULAR_KEYS, "calibration": CALIBRATION_KEYS, "override": OVERRIDE_KEYS}
 
 
 def _coerce(where, key, value, kind):
@@ -96,6 +106,47 @@ def _table(where, data, keys):
     return out
 
 
+def _override(where, data):
+    """One [[override]] table, checked for its keys and types (what it selects is checked by
+    :meth:`Campaign.validate`)."""
+    if not isinstance(data, dict):
+        raise ParameterError(f"{where} = {data!r}: expected a table")
+    allowed = {**OVERRIDE_SELECTORS, **OVERRIDE_KEYS}
+    out = {}
+    for k, v in data.items():
+        if k not in allowed:
+            raise ParameterError(f"{where}.{k}: unknown key; allowed keys are {', '.join(allowed)}")
+        out[k] = _coerce(where, k, v, allowed[k])
+    for k in ("mu_surf", "cell"):
+        if k not in out:
+            raise ParameterError(f"{where}.{k}: missing (required)")
+    if out["cell"] not in ("planar", "annular"):
+        raise ParameterError(f"{where}.cell = {out['cell']!r}: allowed values are 'planar', 'annular'")
+    if ("R" if out["cell"] == "planar" else "V") in out:
+        raise ParameterError(f"{where}: a {out['cell']} override picks its run by "
+                             f"{'V' if out['cell'] == 'planar' else 'R'}, not by "
+                             f"{'R' if out['cell'] == 'planar' else 'V'}")
+    if not set(out) & set(OVERRIDE_KEYS):
+        raise ParameterError(f"{where}: changes nothing; give at least one of {', '.join(OVERRIDE_KEYS)}")
+    return out
+
+
+def _applies(o, material, cell, value):
+    """Whether override ``o`` changes the run of ``material`` in ``cell`` at R or V ``value``."""
+    key = "V" if cell == "planar" else "R"
+    return (o["mu_surf"] == material["mu_surf"] and o["cell"] == cell
+            and (key not in o or o[key] == value))
+
+
+def _overridden(table, overrides, material, cell, value):
+    """``table`` (a [planar] or [[annular]] table) with the overrides of this run applied."""
+    out = dict(table)
+    for o in overrides:
+        if _applies(o, material, cell, value):
+            out.update({k: v for k, v in o.items() if k in OVERRIDE_KEYS})
+    return out
+
+
 @dataclass
 class Campaign:
     """A validated campaign (see the module docstring for the schema)."""
@@ -105,6 +156,7 @@ class Campaign:
     planar: dict
     annular: list
     calibration: dict = field(default_factory=dict)
+    overrides: list = field(default_factory=list)
 
     @classmethod
     def from_dict(cls, d):
@@ -124,7 +176,11 @@ class Campaign:
             raise ParameterError("annular: expected [[annular]] tables")
         annular = [_table(f"annular[{i}]", a, ANNULAR_KEYS) for i, a in enumerate(ann)]
         calib = _table("calibration", d.get("calibration", {}), CALIBRATION_KEYS)
-        c = cls(camp, materials, planar, annular, calib)
+        ov = d.get("override", [])
+        if not isinstance(ov, list):
+            raise ParameterError("override: expected [[override]] tables")
+        overrides = [_override(f"override[{i}]", o) for i, o in enumerate(ov)]
+        c = cls(camp, materials, planar, annular, calib, overrides)
         c.validate()
         return c
 
@@ -160,12 +216,16 @@ class Campaign:
         if material not in self.materials:
             raise ParameterError(f"material = {material!r}: not one of the campaign's materials")
         return Campaign(copy.deepcopy(self.campaign), [copy.deepcopy(material)], copy.deepcopy(self.planar),
-                        copy.deepcopy(self.annular), copy.deepcopy(self.calibration))
+                        copy.deepcopy(self.annular), copy.deepcopy(self.calibration),
+                        [copy.deepcopy(o) for o in self.overrides if o["mu_surf"] == material["mu_surf"]])
 
     def to_dict(self):
         """The campaign as plain data (a copy: editing it leaves the campaign as it is)."""
-        return copy.deepcopy({"campaign": self.campaign, "material": self.materials, "planar": self.planar,
-                              "annular": self.annular, "calibration": self.calibration})
+        d = {"campaign": self.campaign, "material": self.materials, "planar": self.planar,
+             "annular": self.annular, "calibration": self.calibration}
+        if self.overrides:          # (absent when there are none, as in the files before them)
+            d["override"] = self.overrides
+        return copy.deepcopy(d)
 
     def to_toml(self):
         return dump_toml(self.to_dict())
@@ -185,6 +245,18 @@ class Campaign:
             Material(**m)
         from ngf.dem.cells.protocol import check_start_material
 
+        mus = [m["mu_surf"] for m in self.materials]
+        for i, o in enumerate(self.overrides):
+            if o["mu_surf"] not in mus:
+                raise ParameterError(f"override[{i}].mu_surf = {o['mu_surf']!r}: not one of the campaign's "
+                                     f"materials ({', '.join(f'{m:g}' for m in mus)})")
+            if o["cell"] == "planar" and "V" in o and o["V"] not in self.planar["V"]:
+                raise ParameterError(f"override[{i}].V = {o['V']!r}: not one of planar.V "
+                                     f"({', '.join(f'{v:g}' for v in self.planar['V'])})")
+            Rs = [a["R"] for a in self.annular]
+            if o["cell"] == "annular" and "R" in o and o["R"] not in Rs:
+                raise ParameterError(f"override[{i}].R = {o['R']!r}: not the R of an [[annular]] table "
+                                     f"({', '.join(f'{R:g}' for R in Rs) or 'there are none'})")
         for run in self.runs():
             cell = PlanarCell(**run["cell"]) if run["kind"] == "planar" else AnnularCell(**run["cell"])
             check_start_material(cell, Material(**run["material"]))
@@ -231,19 +303,24 @@ class Campaign:
         """Every DEM run of the campaign as a plain, hashable specification."""
         out = []
         common = {k: self.campaign[k] for k in ("seed", "integrator", "dt_fraction", "skin")}
-        pl = self.planar
         for mi, m in enumerate(self.materials):
-            for V in pl["V"]:
+            for V in self.planar["V"]:
+                pl = _overridden(self.planar, self.overrides, m, "planar", V)
                 ts = max(pl["travel_steady"], V * pl["t_min"])
+                cap = max(pl["travel_max"], ts + pl["travel_average"])
+                if pl["steady"] == "test":
+                    # a run whose transient V t_min is longer than travel_steady keeps the room to
+                    # be extended that the table gives the others (its cap moves with it)
+                    cap = max(cap, pl["travel_max"] + ts - pl["travel_steady"])
                 cell = {"V": V, "gap": pl["gap"], "width": pl["width"], "travel_steady": ts,
                         "travel_average": pl["travel_average"], "n_snapshots": pl["n_snapshots"],
                         "n_blocks": pl["n_blocks"], "exclude": pl["exclude"], "steady": pl["steady"],
-                        "travel_max": max(pl["travel_max"], ts + pl["travel_average"])}
+                        "travel_max": cap}
                 if pl["start"] != "loose":       # (the default stays out of the hash of earlier runs)
                     cell["start"] = pl["start"]
                 out.append(_with_start({"kind": "planar", "material": dict(m), "cell": cell, **common}))
             for a in self.annular:
-                cell = dict(a)
+                cell = _overridden(a, self.overrides, m, "annular", a["R"])
                 if cell.get("sector") is None:
                     cell.pop("sector")
                 if cell.get("start") == "loose":
@@ -282,7 +359,7 @@ def _toml_value(v):
 def dump_toml(d):
     """Write the campaign dict as TOML (tables and arrays of tables only)."""
     lines = []
-    for sec in ("campaign", "material", "planar", "annular", "calibration"):
+    for sec in ("campaign", "material", "planar", "annular", "calibration", "override"):
         val = d.get(sec)
         if val is None:
             continue
