@@ -3,6 +3,9 @@
     python validation/table2_stress.py --runs DIR        # DIR: the --out folder of the study
     python validation/table2_stress.py --runs DIR --redo # also recompute the rows already written
 
+A row already written is kept only while its runs are the study's (their names, which hash
+every input): a material whose runs changed is recomputed.
+
 The paper does not say whether its planar stresses are per unit area of the cell (the
 continuum stress, ngf's default) or of the grains (σ/φ); its Table 2 fit of μ_loc matches
 ngf's planar runs only with the latter (validation/README.md).  For every material whose
@@ -33,7 +36,9 @@ def main():
     study = Campaign.preset("study")
     old = HERE / "stress_conventions.json"
     kept = [] if a.redo or not old.is_file() else json.loads(old.read_text())
-    done = {r["mu_surf"] for r in kept}
+    names = {m["mu_surf"]: sorted(run_path(Path("."), s).name for s in study.only(m).runs())
+             for m in study.materials}
+    done = {r["mu_surf"] for r in kept if r.get("runs") == names.get(r["mu_surf"])}
     rows = []
     for m in study.materials:
         if m["mu_surf"] in done:
@@ -47,7 +52,7 @@ def main():
             d["calibration"] = dict(d["calibration"], average=avg)
             (res,), _ = analyse(Campaign.from_dict(d), a.runs)
             loc, A = res["local"], res["A"]
-            rows.append({"mu_surf": m["mu_surf"], "average": avg,
+            rows.append({"mu_surf": m["mu_surf"], "average": avg, "runs": names[m["mu_surf"]],
                          **{k: loc.get(k) for k in ("mu_s", "mu0", "b", "C")},
                          "stderr": loc.get("stderr"), "A": A.get("A"), "interval": A.get("interval"),
                          "rms_log_I": A.get("rms_log_I"), "verdict": A.get("verdict")})
