@@ -13,6 +13,7 @@ import pytest
 from ngf.campaign import Campaign, report, reproduce, run_campaign
 from ngf.campaign.cache import load_verified, run_path
 from ngf.cli import main
+from ngf.errors import ParameterError
 
 TINY = Path(__file__).parent / "data" / "tiny_campaign.toml"
 FIGS = {"fig3_4_planar_mu_I.png", "fig5_mu_I_musurf0p4.png", "fig6_A_mu_s.png", "velocity_musurf0p4.png",
@@ -285,6 +286,25 @@ def test_bad_override_one_line_exit_2(tmp_path, capsys, edit, needle):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and needle in err, err
     assert not out.exists()
+
+
+def test_a_cell_with_its_own_time_step_is_the_run_of_a_campaign_with_that_step():
+    base = Campaign.from_toml(TINY.read_text())
+    d = base.to_dict()
+    d["annular"][0]["dt_fraction"] = 0.02
+    mixed = Campaign.from_dict(d)
+    d = base.to_dict()
+    d["campaign"]["dt_fraction"] = 0.02
+    coarse = Campaign.from_dict(d)
+    kinds = [s["kind"] for s in base.runs()]
+    for kind, b, m, c in zip(kinds, base.runs(), mixed.runs(), coarse.runs()):
+        assert m == (c if kind == "annular" else b)         # the same specifications, hashes, files
+    assert {s["dt_fraction"] for s in mixed.runs()} == {0.01, 0.02}
+    assert Campaign.from_dict(mixed.to_dict()).runs() == mixed.runs()
+    assert Campaign.from_toml(mixed.to_toml()).to_dict() == mixed.to_dict()
+    d["annular"][0]["dt_fraction"] = 0.5
+    with pytest.raises(ParameterError, match=r"annular\[0\]\.dt_fraction = 0\.5"):
+        Campaign.from_dict(d)
 
 
 def test_planar_runs_with_a_longer_transient_keep_their_room_to_be_extended():

@@ -5,9 +5,11 @@ A campaign is a TOML file and the same thing as a :class:`Campaign` object::
     [campaign]            name, seed, integrator, dt_fraction, skin
     [[material]]          one table per material: mu_surf and any Material field
     [planar]              V = [...], gap, width, travel_steady, travel_average,
-                          n_snapshots, n_blocks, exclude, t_min, steady, travel_max, start
+                          n_snapshots, n_blocks, exclude, t_min, steady, travel_max, start,
+                          dt_fraction (the time step of these runs; the campaign's when absent)
     [[annular]]           one table per cell: R, sector, V, Ro_factor, travel_steady,
-                          travel_average, n_snapshots, n_blocks, steady, travel_max, start
+                          travel_average, n_snapshots, n_blocks, steady, travel_max, start,
+                          dt_fraction
     [calibration]         I_range, bc, n_boot, A_bounds, stress ("contact": the paper's
                           contact stress; "total": contact + kinetic), average ("area":
                           the continuum stress in both cells; "grains": per unit grain
@@ -42,6 +44,9 @@ PRESETS = ("quick", "study", "paper")
 MIN_TABLE1_ARC = 2 * math.pi * 25.0 / 4
 
 # key -> (type, default); type is float, int, str, bool or "floats" (list of floats)
+#: keys whose default None means "absent" (an annulus's sector: Table 1's; a cell's time step:
+#: the campaign's), not "required"
+OPTIONAL = {"sector", "dt_fraction"}
 CAMPAIGN_KEYS = {"name": (str, "campaign"), "seed": (int, 0), "integrator": (str, "verlet"),
                  "dt_fraction": (float, 0.01), "skin": (float, 0.3)}
 MATERIAL_KEYS = {"mu_surf": (float, None), "e": (float, 0.1), "kt_kn": (float, 0.5), "kn": (float, 1.0e4),
@@ -50,11 +55,11 @@ PLANAR_KEYS = {"V": ("floats", None), "gap": (float, 50.0), "width": (float, 50.
                "travel_steady": (float, 100.0), "travel_average": (float, 200.0),
                "n_snapshots": (int, 400), "n_blocks": (int, 8), "exclude": (float, 5.0),
                "t_min": (float, 0.0), "steady": (str, "fixed"), "travel_max": (float, 3000.0),
-               "start": (str, "loose")}
+               "start": (str, "loose"), "dt_fraction": (float, None)}
 ANNULAR_KEYS = {"R": (float, None), "sector": (float, None), "V": (float, 2.5), "Ro_factor": (float, 3.0),
                 "travel_steady": (float, 100.0), "travel_average": (float, 200.0),
                 "n_snapshots": (int, 400), "n_blocks": (int, 8), "steady": (str, "fixed"),
-                "travel_max": (float, 3000.0), "start": (str, "loose")}
+                "travel_max": (float, 3000.0), "start": (str, "loose"), "dt_fraction": (float, None)}
 CALIBRATION_KEYS = {"I_range": ("floats", [5e-4, 5e-2]), "bc": (str, "dirichlet"), "n_boot": (int, 200),
                     "A_bounds": ("floats", [0.05, 5.0]), "stress": (str, "contact"),
                     "average": (str, "area"), "transients": ("floats0", []),
@@ -97,10 +102,12 @@ def _table(where, data, keys):
     for k, v in data.items():
         if k not in keys:
             raise ParameterError(f"{where}.{k}: unknown key; allowed keys are {', '.join(sorted(keys))}")
+        if v is None and k in OPTIONAL:        # (as to_dict writes an absent one)
+            continue
         out[k] = _coerce(where, k, v, keys[k][0])
     for k, (kind, default) in keys.items():
         if k not in out:
-            if default is None and not (where.startswith("annular") and k == "sector"):
+            if default is None and k not in OPTIONAL:
                 raise ParameterError(f"{where}.{k}: missing (required)")
             out[k] = copy.deepcopy(default)
     return out
@@ -239,6 +246,9 @@ class Campaign:
 
         check_choice("campaign.integrator", self.campaign["integrator"], ("verlet", "gear3"))
         check_number("campaign.dt_fraction", self.campaign["dt_fraction"], 0.0, 0.2, lo_open=True)
+        for where, t in [("planar", self.planar)] + [(f"annular[{i}]", a) for i, a in enumerate(self.annular)]:
+            if t.get("dt_fraction") is not None:
+                check_number(f"{where}.dt_fraction", t["dt_fraction"], 0.0, 0.2, lo_open=True)
         check_number("campaign.skin", self.campaign["skin"], 0.0, 2.0, lo_open=True)
         check_number("campaign.seed", self.campaign["seed"], 0, 2**63 - 1, integer=True)
         for m in self.materials:
@@ -318,15 +328,25 @@ class Campaign:
                         "travel_max": cap}
                 if pl["start"] != "loose":       # (the default stays out of the hash of earlier runs)
                     cell["start"] = pl["start"]
-                out.append(_with_start({"kind": "planar", "material": dict(m), "cell": cell, **common}))
+                out.append(_with_start({"kind": "planar", "material": dict(m), "cell": cell,
+                                        **_time_step(common, pl)}))
             for a in self.annular:
                 cell = _overridden(a, self.overrides, m, "annular", a["R"])
                 if cell.get("sector") is None:
                     cell.pop("sector")
                 if cell.get("start") == "loose":
                     cell.pop("start")
-                out.append(_with_start({"kind": "annular", "material": dict(m), "cell": cell, **common}))
+                dt = {"dt_fraction": cell.pop("dt_fraction")}
+                out.append(_with_start({"kind": "annular", "material": dict(m), "cell": cell,
+                                        **_time_step(common, dt)}))
         return out
+
+
+def _time_step(common, table):
+    """The run-wide settings of a run whose cell table may set its own time step: the same
+    specification (and cache file) as a campaign whose dt_fraction is that one."""
+    dt = table.get("dt_fraction")
+    return dict(common) if dt is None else {**common, "dt_fraction": dt}
 
 
 def _with_start(spec):
