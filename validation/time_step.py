@@ -3,14 +3,18 @@ the committed rows at the default τ_c/100 (SPEC §2), at μ_surf = 0.4 and 0 (i
 allowed "if you show, by a run of each kind at μ_surf = 0.4 and at μ_surf = 0, that the fitted
 μ_s, μ_0, b, C and A stay inside their errors").  Half the steps: half the study's cost.
 
-    python validation/time_step.py run --out DIR     # the seven rows at τ_c/50, 0.4 and 0 first: ~3.6e10 grain-steps each
-    python validation/time_step.py analyse           # no runs: the result folders against table2's
+    python validation/time_step.py run --out DIR     # the rows at τ_c/50, 0.4 and 0 first: ~3.6e10 grain-steps each
+    python validation/time_step.py analyse           # no runs: the result folders against the reference
 
 ``run`` is ``ngf reproduce --campaign validation/time_step/campaign.toml --out DIR --results
 validation/time_step/rows`` (the study preset with ``dt_fraction = 0.02``, its overrides
-included, μ_surf = 0.4 and 0 first), so its rows are result folders like validation/table2's.
-``analyse`` compares each row with the one of the same friction at τ_c/100 (``--reference``,
-validation/table2 by default): the local fit's parameters (each move in units
+included, μ_surf = 0.4 and 0 first), so its rows are result folders like validation/table2's
+(the committed ones are those two: the run was stopped after them, since they decide).
+``analyse`` compares each row with the one of the same friction at τ_c/100 (``--reference``:
+by default time_step/reference, the rows of validation/table2 at 0.4 and 0 as they were
+computed with every run at τ_c/100, before the study took the shortcut for its annuli), and
+fits A to the τ_c/50 annuli with the τ_c/100 planar law (the shortcut the study takes: its
+annuli at τ_c/50, its planar runs at τ_c/100): the local fit's parameters (each move in units
 of the committed fit's standard error), A against the committed interval, every planar point
 (μ at the same V, in units of the two points' combined error), each run's transient and
 steadiness, the cost; and, for scale, a head-on collision of two grains at both time steps
@@ -30,7 +34,6 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent / "time_step"
-TABLE2 = Path(__file__).resolve().parent / "table2"
 
 
 def cmd_run(args):
@@ -84,6 +87,7 @@ def cmd_analyse(args):
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from planar_shortcuts import _moves
 
+    from ngf.campaign.analysis import local_law
     from ngf.report import results as rf
 
     ref = {d["result"]["mu_surf"]: d for d in rf.load(args.reference)}
@@ -93,7 +97,8 @@ def cmd_analyse(args):
                       "validation/time_step/rows (`run --out DIR`: the study preset with dt_fraction = 0.02) "
                       "and validation/table2 (no simulation).", "",
                       "| μ_surf | μ_s | μ_0 | b | C | A at τ_c/100 | A at τ_c/50 | inside A's interval | "
-                      "inside every error |", "|---|---|---|---|---|---|---|---|---|"]
+                      "inside every error | A: τ_c/50 annuli, τ_c/100 law | inside |",
+                      "|---|---|---|---|---|---|---|---|---|---|---|"]
     for mu in sorted(new, reverse=True):
         if mu not in ref:
             print(f"mu_surf = {mu:g}: no row in {args.reference}", file=sys.stderr)
@@ -102,13 +107,17 @@ def cmd_analyse(args):
         moves, ok = _moves(a["local"], b["local"])
         (lo, hi), (lo2, hi2) = a["A"]["interval"], b["A"]["interval"]
         inside = lo <= b["A"]["A"] <= hi
+        # the annuli alone at the coarser step: its annuli with the reference's planar law
+        mixed = rf.refit_A(new[mu], local_law(a["local"])).A
         row = {"mu_surf": mu, "local_ref": a["local"], "local_new": b["local"], "A_ref": a["A"]["A"],
                "A_ref_interval": [lo, hi], "A_new": b["A"]["A"], "A_new_interval": [lo2, hi2],
                "verdict_ref": a["A"]["verdict"], "verdict_new": b["A"]["verdict"],
-               "inside": bool(ok and inside)}
+               "inside": bool(ok and inside), "A_annuli_only": mixed,
+               "A_annuli_only_inside": bool(lo <= mixed <= hi)}
         lines.append(f"| {mu:g} | " + " | ".join(moves) + f" | {a['A']['A']:.2f} [{lo:.2f}, {hi:.2f}] | "
                      f"{b['A']['A']:.2f} [{lo2:.2f}, {hi2:.2f}] | {'yes' if inside else '**no**'} | "
-                     f"{'yes' if row['inside'] else '**no**'} |")
+                     f"{'yes' if row['inside'] else '**no**'} | {mixed:.2f} | "
+                     f"{'yes' if row['A_annuli_only_inside'] else '**no**'} |")
         pts = []
         for p, q in zip(sorted(a["planar"], key=lambda p: p["V"]), sorted(b["planar"], key=lambda p: p["V"])):
             pts.append({"V": p["V"], "mu_ref": p["mu"], "mu_new": q["mu"], "z_mu": _z(p["mu"], p["mu_err"], q["mu"], q["mu_err"]),
@@ -162,7 +171,7 @@ def main():
     r.add_argument("--workers", type=int, default=2)
     r.set_defaults(func=cmd_run)
     a = sub.add_parser("analyse")
-    a.add_argument("--reference", default=str(TABLE2), help="the rows at τ_c/100 (result folders)")
+    a.add_argument("--reference", default=str(HERE / "reference"), help="the rows at τ_c/100 (result folders)")
     a.set_defaults(func=cmd_analyse)
     args = ap.parse_args()
     sys.exit(args.func(args) or 0)
