@@ -217,8 +217,13 @@ def test_preset_show_round_trips(capsys):
     (("n_boot = 20", "n_boot = 20\naverage = \"volume\""), "calibration.average = 'volume'"),
 ])
 def test_bad_campaign_file_exit_2_nothing_run(tmp_path, capsys, edit, needle):
+    refused_in_one_line(tmp_path, capsys, TINY.read_text().replace(*edit, 1), needle)
+
+
+def refused_in_one_line(tmp_path, capsys, text, needle):
+    """``ngf reproduce`` on campaign ``text``: exit 2, one line holding ``needle``, nothing made."""
     f = tmp_path / "c.toml"
-    f.write_text(TINY.read_text().replace(*edit, 1))
+    f.write_text(text)
     out = tmp_path / "out"
     assert cli(["reproduce", "--campaign", str(f), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
@@ -278,14 +283,8 @@ def test_override_changes_only_the_runs_it_names():
     (("travel_steady = 30.0", "travel_steady = -1.0"), "travel_steady = -1.0"),
 ])
 def test_bad_override_one_line_exit_2(tmp_path, capsys, edit, needle):
-    f = tmp_path / "c.toml"
     assert edit[0] in OVERRIDDEN
-    f.write_text(OVERRIDDEN.replace(*edit, 1))
-    out = tmp_path / "out"
-    assert cli(["reproduce", "--campaign", str(f), "--out", str(out), "--quiet"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and needle in err, err
-    assert not out.exists()
+    refused_in_one_line(tmp_path, capsys, OVERRIDDEN.replace(*edit, 1), needle)
 
 
 def test_a_cell_with_its_own_time_step_is_the_run_of_a_campaign_with_that_step():

@@ -43,39 +43,20 @@ def cmd_run(args):
 
 def head_on(dt_fraction):
     """Rebound ratio and contact duration of a head-on collision of two unit disks (the default
-    material) integrated at ``dt_fraction``, and the exact values of the contact law."""
-    import numpy as np
-    from scipy.integrate import solve_ivp
+    material, verlet) integrated at ``dt_fraction``, and the exact values of the contact law:
+    the collision tests' own set-up and exact solution (tests/test_material.py)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from conftest import make_sim
+    from test_material import exact_clamped
+    from test_material import head_on as collide
 
     from ngf.material import Material
 
     mat = Material(mu_surf=0.4)
-    m_eff, kn, gn = 0.5, mat.kn, mat.gn(0.5)
-
-    def rhs(t, s):
-        return [s[1], -max(kn * s[0] + gn * s[1], 0.0) / m_eff]
-
-    def apart(t, s):
-        return s[0]
-    apart.terminal, apart.direction = True, -1
-    sol = solve_ivp(rhs, (0, 1.0), [0.0, 1.0], events=[apart], rtol=1e-12, atol=1e-14, max_step=1e-4)
-    exact = (-sol.y_events[0][0][1], sol.t_events[0][0])
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-    from conftest import make_sim          # the engine on two grains, as the collision tests build it
-
-    r = np.array([0.5, 0.5])
-    sim = make_sim([0.0, 1.0 + 1e-6], [0.0, 0.0], [0.5, -0.5], [0, 0], [0, 0], r, mat,
-                   integrator="verlet", dt_fraction=dt_fraction)
-    steps, started = 0, False
-    for _ in range(100000):
-        sim.advance(1)
-        touching = sim.st.x[1] - sim.st.x[0] < 1.0
-        started = started or touching
-        steps += touching
-        if started and not touching:
-            break
-    return {"dt_fraction": dt_fraction, "rebound": float(sim.st.vx[1] - sim.st.vx[0]),
-            "duration": steps * sim.dt, "exact_rebound": exact[0], "exact_duration": exact[1]}
+    e_exact, _, t_exact = exact_clamped(0.5, mat.kn, mat.gn(0.5))
+    e, _, t, _ = collide(make_sim, mat, "verlet", dt_fraction)
+    return {"dt_fraction": dt_fraction, "rebound": float(e), "duration": float(t),
+            "exact_rebound": float(e_exact), "exact_duration": float(t_exact)}
 
 
 def _z(a, ea, b, eb):
