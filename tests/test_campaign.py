@@ -287,6 +287,52 @@ def test_bad_override_one_line_exit_2(tmp_path, capsys, edit, needle):
     refused_in_one_line(tmp_path, capsys, OVERRIDDEN.replace(*edit, 1), needle)
 
 
+#: OVERRIDDEN with a fifth planar velocity for its second material, run at its own time step
+EXTRA = OVERRIDDEN + """
+[[override]]
+mu_surf = 0.2
+cell = "planar"
+extra_V = [0.25]
+
+[[override]]
+mu_surf = 0.2
+cell = "planar"
+V = 0.25
+dt_fraction = 0.02
+"""
+
+
+def test_extra_V_adds_one_materials_run_as_a_campaign_with_that_V_has_it():
+    c, base = Campaign.from_toml(EXTRA), Campaign.from_toml(OVERRIDDEN)
+    hi, lo = c.only(c.materials[0]), c.only(c.materials[1])
+    assert hi.runs() == base.only(base.materials[0]).runs()          # the other material unchanged
+    assert c.planar_V(c.materials[1]) == [0.5, 1.0, 2.0, 4.0, 0.25]
+    new = [s for s in lo.runs() if s not in base.runs()]
+    assert len(new) == 1 and new[0]["cell"]["V"] == 0.25 and new[0]["dt_fraction"] == 0.02
+    # the same specification (and cache file) as a campaign whose planar.V has 0.25 at that step
+    d = base.only(base.materials[1]).to_dict()
+    d["planar"]["V"] = [0.25] + d["planar"]["V"]
+    d["planar"]["dt_fraction"] = 0.02
+    assert new[0] == Campaign.from_dict(d).runs()[0]
+    assert run_path(Path("."), new[0]) == run_path(Path("."), Campaign.from_dict(d).runs()[0])
+    assert [s for s in lo.runs() if s != new[0]] == base.only(base.materials[1]).runs()
+    assert Campaign.from_toml(c.to_toml()).to_dict() == c.to_dict()
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (("extra_V = [0.25]", "extra_V = [0.5]"), "override[2].extra_V[0] = 0.5: already one of this material's"),
+    (("extra_V = [0.25]", "extra_V = [0.25, 0.25]"), "override[2].extra_V[1] = 0.25: already one"),
+    (("extra_V = [0.25]", "extra_V = [-0.25]"), "override[2].extra_V[0] = -0.25"),
+    (("extra_V = [0.25]", "extra_V = [0.25]\ntravel_max = 9.0"), "override[2].extra_V: adds planar velocities"),
+    (("cell = \"planar\"\nextra_V", "cell = \"annular\"\nextra_V"), "override[2].extra_V: adds planar"),
+    (("V = 0.25\ndt_fraction = 0.02", "V = 0.3\ndt_fraction = 0.02"), "override[3].V = 0.3: not one of planar.V or"),
+    (("dt_fraction = 0.02", "dt_fraction = 0.5"), "override[3].dt_fraction = 0.5"),
+])
+def test_bad_extra_V_one_line_exit_2(tmp_path, capsys, edit, needle):
+    assert edit[0] in EXTRA
+    refused_in_one_line(tmp_path, capsys, EXTRA.replace(*edit, 1), needle)
+
+
 def test_a_cell_with_its_own_time_step_is_the_run_of_a_campaign_with_that_step():
     base = Campaign.from_toml(TINY.read_text())
     d = base.to_dict()

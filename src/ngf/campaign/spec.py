@@ -21,9 +21,12 @@ A campaign is a TOML file and the same thing as a :class:`Campaign` object::
     [[override]]          one material's runs of one cell with a protocol of their own:
                           mu_surf, cell ("planar" | "annular"), R (annular) or V (planar) to
                           pick one run (all of that cell when absent), and any of
-                          travel_steady, travel_average, travel_max, n_snapshots, n_blocks
-                          (a material whose creeping zone needs a longer transient, say: only
-                          the runs it names change, and with them their cache files)
+                          travel_steady, travel_average, travel_max, n_snapshots, n_blocks,
+                          dt_fraction (a material whose creeping zone needs a longer transient,
+                          say: only the runs it names change, and with them their cache files);
+                          or, for the planar cell, extra_V = [...]: this material's planar cell
+                          also at these velocities (a material whose law needs a lower I),
+                          with the [planar] protocol and any override that names that V
 
 Every key is checked: an unknown key, a wrong type or an out-of-range value
 raises :class:`ngf.errors.ParameterError` naming the key and what is allowed.
@@ -66,7 +69,9 @@ CALIBRATION_KEYS = {"I_range": ("floats", [5e-4, 5e-2]), "bc": (str, "dirichlet"
                     "transient_window": (float, 200.0), "batches": (int, 0)}
 #: the keys an [[override]] may change (the selectors mu_surf, cell, R and V pick the runs)
 OVERRIDE_KEYS = {"travel_steady": float, "travel_average": float, "travel_max": float,
-                 "n_snapshots": int, "n_blocks": int}
+                 "n_snapshots": int, "n_blocks": int, "dt_fraction": float}
+#: an [[override]] of the planar cell may instead add velocities for its material
+EXTRA_V = "extra_V"
 OVERRIDE_SELECTORS = {"mu_surf": float, "cell": str, "R": float, "V": float}
 SECTIONS = {"campaign": CAMPAIGN_KEYS, "material": MATERIAL_KEYS, "planar": PLANAR_KEYS,
             "annular": ANNULAR_KEYS, "calibration": CALIBRATION_KEYS, "override": OVERRIDE_KEYS}
@@ -118,12 +123,18 @@ def _override(where, data):
     :meth:`Campaign.validate`)."""
     if not isinstance(data, dict):
         raise ParameterError(f"{where} = {data!r}: expected a table")
-    allowed = {**OVERRIDE_SELECTORS, **OVERRIDE_KEYS}
+    allowed = {**OVERRIDE_SELECTORS, **OVERRIDE_KEYS, EXTRA_V: "floats"}
     out = {}
     for k, v in data.items():
         if k not in allowed:
             raise ParameterError(f"{where}.{k}: unknown key; allowed keys are {', '.join(allowed)}")
         out[k] = _coerce(where, k, v, allowed[k])
+    if EXTRA_V in out:
+        if out.get("cell") != "planar" or "V" in out or set(out) & set(OVERRIDE_KEYS):
+            raise ParameterError(f"{where}.{EXTRA_V}: adds planar velocities to one material, so its table "
+                                 "has mu_surf, cell = 'planar' and extra_V alone (an override with V = ... "
+                                 "gives such a run a protocol of its own)")
+        return out
     for k in ("mu_surf", "cell"):
         if k not in out:
             raise ParameterError(f"{where}.{k}: missing (required)")
@@ -134,7 +145,8 @@ def _override(where, data):
                              f"{'V' if out['cell'] == 'planar' else 'R'}, not by "
                              f"{'R' if out['cell'] == 'planar' else 'V'}")
     if not set(out) & set(OVERRIDE_KEYS):
-        raise ParameterError(f"{where}: changes nothing; give at least one of {', '.join(OVERRIDE_KEYS)}")
+        raise ParameterError(f"{where}: changes nothing; give at least one of {', '.join(OVERRIDE_KEYS)} "
+                             f"(or {EXTRA_V} for the planar cell)")
     return out
 
 
@@ -151,6 +163,15 @@ def _overridden(table, overrides, material, cell, value):
     for o in overrides:
         if _applies(o, material, cell, value):
             out.update({k: v for k, v in o.items() if k in OVERRIDE_KEYS})
+    return out
+
+
+def _extra_V(overrides, material):
+    """The planar velocities the overrides add for ``material``."""
+    out = []
+    for o in overrides:
+        if o["mu_surf"] == material["mu_surf"] and EXTRA_V in o:
+            out += o[EXTRA_V]
     return out
 
 
@@ -260,9 +281,17 @@ class Campaign:
             if o["mu_surf"] not in mus:
                 raise ParameterError(f"override[{i}].mu_surf = {o['mu_surf']!r}: not one of the campaign's "
                                      f"materials ({', '.join(f'{m:g}' for m in mus)})")
-            if o["cell"] == "planar" and "V" in o and o["V"] not in self.planar["V"]:
-                raise ParameterError(f"override[{i}].V = {o['V']!r}: not one of planar.V "
-                                     f"({', '.join(f'{v:g}' for v in self.planar['V'])})")
+            Vs = self.planar["V"] + _extra_V(self.overrides, {"mu_surf": o["mu_surf"]})
+            if o["cell"] == "planar" and "V" in o and o["V"] not in Vs:
+                raise ParameterError(f"override[{i}].V = {o['V']!r}: not one of planar.V or this material's "
+                                     f"extra_V ({', '.join(f'{v:g}' for v in Vs)})")
+            if "dt_fraction" in o:
+                check_number(f"override[{i}].dt_fraction", o["dt_fraction"], 0.0, 0.2, lo_open=True)
+            for j, V in enumerate(o.get(EXTRA_V, [])):
+                check_number(f"override[{i}].{EXTRA_V}[{j}]", V, 0.0, None, lo_open=True)
+                if V in self.planar["V"] or V in o[EXTRA_V][:j]:
+                    raise ParameterError(f"override[{i}].{EXTRA_V}[{j}] = {V!r}: already one of this "
+                                         "material's planar velocities")
             Rs = [a["R"] for a in self.annular]
             if o["cell"] == "annular" and "R" in o and o["R"] not in Rs:
                 raise ParameterError(f"override[{i}].R = {o['R']!r}: not the R of an [[annular]] table "
@@ -309,12 +338,18 @@ class Campaign:
                            f"(at least {MIN_TABLE1_ARC:.3g} d); it may change the creeping zone and A")
         return out
 
+    def planar_V(self, material):
+        """The planar velocities of ``material``: [planar].V and its overrides' extra_V, in
+        the order given (a material without extra_V keeps the runs, and run order, it had)."""
+        extra = _extra_V(self.overrides, material)
+        return list(self.planar["V"]) + sorted(v for v in extra if v not in self.planar["V"])
+
     def runs(self):
         """Every DEM run of the campaign as a plain, hashable specification."""
         out = []
         common = {k: self.campaign[k] for k in ("seed", "integrator", "dt_fraction", "skin")}
         for mi, m in enumerate(self.materials):
-            for V in self.planar["V"]:
+            for V in self.planar_V(m):
                 pl = _overridden(self.planar, self.overrides, m, "planar", V)
                 ts = max(pl["travel_steady"], V * pl["t_min"])
                 cap = max(pl["travel_max"], ts + pl["travel_average"])
