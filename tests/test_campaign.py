@@ -322,6 +322,8 @@ def test_extra_V_adds_one_materials_run_as_a_campaign_with_that_V_has_it():
 @pytest.mark.parametrize("edit,needle", [
     (("extra_V = [0.25]", "extra_V = [0.5]"), "override[2].extra_V[0] = 0.5: already one of this material's"),
     (("extra_V = [0.25]", "extra_V = [0.25, 0.25]"), "override[2].extra_V[1] = 0.25: already one"),
+    (("extra_V = [0.25]", "extra_V = [0.25]\n\n[[override]]\nmu_surf = 0.2\ncell = \"planar\"\nextra_V = [0.25]"),
+     "override[3].extra_V[0] = 0.25: already one"),
     (("extra_V = [0.25]", "extra_V = [-0.25]"), "override[2].extra_V[0] = -0.25"),
     (("extra_V = [0.25]", "extra_V = [0.25]\ntravel_max = 9.0"), "override[2].extra_V: adds planar velocities"),
     (("cell = \"planar\"\nextra_V", "cell = \"annular\"\nextra_V"), "override[2].extra_V: adds planar"),

@@ -166,13 +166,9 @@ def _overridden(table, overrides, material, cell, value):
     return out
 
 
-def _extra_V(overrides, material):
-    """The planar velocities the overrides add for ``material``."""
-    out = []
-    for o in overrides:
-        if o["mu_surf"] == material["mu_surf"] and EXTRA_V in o:
-            out += o[EXTRA_V]
-    return out
+def _extra_V(overrides, mu_surf):
+    """The planar velocities the overrides add for the material of ``mu_surf``."""
+    return [V for o in overrides if o["mu_surf"] == mu_surf for V in o.get(EXTRA_V, [])]
 
 
 @dataclass
@@ -281,7 +277,7 @@ class Campaign:
             if o["mu_surf"] not in mus:
                 raise ParameterError(f"override[{i}].mu_surf = {o['mu_surf']!r}: not one of the campaign's "
                                      f"materials ({', '.join(f'{m:g}' for m in mus)})")
-            Vs = self.planar["V"] + _extra_V(self.overrides, {"mu_surf": o["mu_surf"]})
+            Vs = self.planar["V"] + _extra_V(self.overrides, o["mu_surf"])
             if o["cell"] == "planar" and "V" in o and o["V"] not in Vs:
                 raise ParameterError(f"override[{i}].V = {o['V']!r}: not one of planar.V or this material's "
                                      f"extra_V ({', '.join(f'{v:g}' for v in Vs)})")
@@ -289,7 +285,8 @@ class Campaign:
                 check_number(f"override[{i}].dt_fraction", o["dt_fraction"], 0.0, 0.2, lo_open=True)
             for j, V in enumerate(o.get(EXTRA_V, [])):
                 check_number(f"override[{i}].{EXTRA_V}[{j}]", V, 0.0, None, lo_open=True)
-                if V in self.planar["V"] or V in o[EXTRA_V][:j]:
+                before = _extra_V(self.overrides[:i], o["mu_surf"]) + o[EXTRA_V][:j]
+                if V in self.planar["V"] or V in before:
                     raise ParameterError(f"override[{i}].{EXTRA_V}[{j}] = {V!r}: already one of this "
                                          "material's planar velocities")
             Rs = [a["R"] for a in self.annular]
@@ -339,10 +336,10 @@ class Campaign:
         return out
 
     def planar_V(self, material):
-        """The planar velocities of ``material``: [planar].V and its overrides' extra_V, in
-        the order given (a material without extra_V keeps the runs, and run order, it had)."""
-        extra = _extra_V(self.overrides, material)
-        return list(self.planar["V"]) + sorted(v for v in extra if v not in self.planar["V"])
+        """The planar velocities of ``material``: [planar].V as given, then its overrides'
+        extra_V in increasing order (a material without extra_V keeps the runs, and run
+        order, it had)."""
+        return list(self.planar["V"]) + sorted(_extra_V(self.overrides, material["mu_surf"]))
 
     def runs(self):
         """Every DEM run of the campaign as a plain, hashable specification."""
