@@ -8,7 +8,12 @@ and A stay inside their errors").
     python validation/planar_shortcuts.py lowest-v            # no runs: the committed rows without V = 0.025
     ngf reproduce --campaign validation/planar_shortcuts/lowest_v.toml --out DIR2    # V = 0.005, 30 x 20: ~6.6e10 each
     python validation/planar_shortcuts.py with-v --runs DIR2  # the committed rows with V = 0.005 added
-    python validation/planar_shortcuts.py null [--runs DIR]   # no runs: both tests against chance
+    # V = 0.005 at mu_surf = 0 at tau_c/50 (the study's run) against tau_c/100 (lowest_v.toml's), with
+    # a second seed at tau_c/50 (3.3e10 grain-steps; F = 0.01 for tau_c/100, ~7e10-9e10):
+    ngf dem planar --V 0.005 --gap 30 --width 20 --exclude 5 --mu-surf 0 --travel-steady 50 --travel-average 100 \
+        --n-snapshots 200 --n-blocks 8 --steady test --travel-max 300 --seed 1 --dt-fraction 0.02 --out v005_seed1.nc
+    python validation/planar_shortcuts.py lowest-v-dt --runs v005_seed1.nc
+    python validation/planar_shortcuts.py null [--runs DIR]   # no runs: the tests against chance
 
 ``run`` computes the paper's cell at the paper's velocities from 0.025 up (V = 0.005, the
 5-hour run, is left out here too) with every run's window tested for stationarity.
@@ -63,7 +68,8 @@ def cmd_analyse(args):
             print(f"mu_surf = {mu:g}: the 50 x 50 runs are not all in {args.runs}: `run` first", file=sys.stderr)
             continue
         big = [planar_point(ds) for ds in dss]
-        small = docs[mu]["result"]["planar"]
+        # the study's points in the 50 x 50 runs' range of V (row 0 also has V = 0.005)
+        small = [p for p in docs[mu]["result"]["planar"] if p["V"] >= min(camp.planar["V"])]
         sets = {"50 x 50, V >= 0.025": big, "30 x 20 (study)": small,
                 "30 x 20 without V = 0.025": [p for p in small if p["V"] > 0.025]}
         row = {"mu_surf": mu, "A_study": docs[mu]["result"]["A"], "fits": {}, "big": big, "small": small}
@@ -171,7 +177,7 @@ def cmd_lowest_v(args):
     for d in docs:
         r = d["result"]
         fits = {}
-        for name, pts in (("all", r["planar"]), ("without", [p for p in r["planar"] if p["V"] > args.V])):
+        for name, pts in (("all", r["planar"]), ("without", [p for p in r["planar"] if p["V"] != args.V])):
             fit, law = _fit(pts)
             fits[name] = (fit, None if law is None else rf.refit_A(d, law).A)
         (a, Aa), (b, Ab) = fits["all"], fits["without"]
@@ -220,8 +226,9 @@ def cmd_with_v(args):
             continue
         point = planar_point(ds)
         r = docs[mu]["result"]
+        study = [p for p in r["planar"] if p["V"] > vmin]     # row 0 of the study has its own V = 0.005
         fits = {}
-        for name, pts in (("study", r["planar"]), ("with", r["planar"] + [point])):
+        for name, pts in (("study", study), ("with", study + [point])):
             fit, law = _fit(pts)
             fits[name] = (fit, None if law is None else rf.refit_A(docs[mu], law).A)
         (a, Aa), (b, Ab) = fits["study"], fits["with"]
@@ -244,6 +251,113 @@ def cmd_with_v(args):
 
 
 PARAMS = ("mu_s", "mu0", "b", "C")
+
+
+def _dt_points(doc, runs):
+    """The V = 0.005 points of lowest_v_dt: the study's own (row 0's result folder), the
+    τ_c/100 one of with_v.json (lowest_v.toml's run) and those of the run files ``runs``."""
+    import numpy as np
+
+    from ngf.campaign import Campaign
+    from ngf.campaign.analysis import planar_point
+    import xarray as xr
+
+    from ngf.campaign.cache import load_verified
+
+    mu_surf = doc["result"]["mu_surf"]
+    V = min(p["V"] for p in doc["result"]["planar"])
+    spec = [s for s in Campaign.from_dict(doc["campaign"]).runs() if s["kind"] == "planar" and s["cell"]["V"] == V][0]
+    rec = [r for r in doc["runs"] if r["kind"] == "planar" and r["cell"]["V"] == V][0]
+    study = [p for p in doc["result"]["planar"] if p["V"] == V][0]
+    points = [{**study, "dt_fraction": spec["dt_fraction"], "seed": spec["seed"], "grain_steps": rec["grain_steps"],
+               "source": f"the study (validation/table2/{Path(doc['path']).name})"}]
+    for row in json.loads((HERE / "with_v.json").read_text()):
+        if row["mu_surf"] == mu_surf and row["point"]["V"] == V:
+            points.append({**row["point"], "dt_fraction": 0.01, "seed": 0, "grain_steps": None,
+                           "source": "lowest_v.toml's run (with_v.json)"})
+    for f in runs:       # a campaign's (sealed) run file or one of `ngf dem planar`
+        try:
+            ds = load_verified(f) or xr.load_dataset(f, engine="h5netcdf")
+        except (OSError, ValueError) as exc:
+            raise SystemExit(f"{f}: not a readable ngf run file ({exc})") from None
+        a = ds.attrs
+        want = {**{f"cell_{k}": v for k, v in spec["cell"].items()},
+                **{f"material_{k}": v for k, v in spec["material"].items()}}
+        off = {k: (a.get(k), v) for k, v in want.items() if a.get(k) != v}
+        if off or "stationarity" not in a:
+            raise SystemExit(f"{f}: not a complete run of the study's V = {V:g} cell at mu_surf = {mu_surf:g} "
+                             f"(differs in {off or 'its window: no summaries'})")
+        points.append({**planar_point(ds), "dt_fraction": float(a["dt_fraction"]), "seed": int(a["seed"]),
+                       "grain_steps": float(a["n_grains"]) * float(a["steps"]), "source": Path(f).name})
+    keys = [(p["dt_fraction"], p["seed"]) for p in points]
+    if len(set(keys)) != len(keys):
+        raise SystemExit(f"two points with the same time step and seed: {sorted(keys)}")
+    return mu_surf, V, sorted(points, key=lambda p: (-p["dt_fraction"], p["seed"])), np
+
+
+def cmd_lowest_v_dt(args):
+    """V = 0.005 at μ_surf = 0 at the two time steps, with several seeds: is the study's run at
+    τ_c/50 the point τ_c/100 gives?  Each time step's points (their weighted mean and the seeds'
+    scatter about it against their errors), and row 0 fitted with the points of each time step
+    beside its other points, with A refitted on its annuli.  ``null`` tests the fits' move
+    against chance."""
+    from ngf.report import results as rf
+
+    doc = {d["result"]["mu_surf"]: d for d in rf.load(TABLE2)}[args.mu_surf]
+    mu_surf, V, points, np = _dt_points(doc, args.runs)
+    dts = sorted({p["dt_fraction"] for p in points})
+    if len(dts) != 2:
+        raise SystemExit(f"points at time steps {dts}: give runs at two")
+    shared = [p for p in doc["result"]["planar"] if p["V"] > V]
+    lines = [f"# V = {V:g} at μ_surf = {mu_surf:g}: Δt = τ_c/{1 / dts[1]:.0f} against τ_c/{1 / dts[0]:.0f} "
+             "(generated by `validation/planar_shortcuts.py lowest-v-dt`)", "",
+             "The study's frictionless row takes its V = 0.005 point at τ_c/50 (half the steps of τ_c/100). Its "
+             "points, from the study's own run, lowest_v.toml's run at τ_c/100 (`with_v.json`) and the run "
+             "files given (the other seeds: `ngf dem planar`, command in the script's docstring):", "",
+             "| Δt | seed | I | μ | steady (extensions) | grain-steps | source |", "|---|---|---|---|---|---|---|"]
+    for p in points:
+        gs = "–" if p["grain_steps"] is None else f"{p['grain_steps']:.2e}"
+        lines.append(f"| τ_c/{1 / p['dt_fraction']:.0f} | {p['seed']} | {p['I']:.2e} ± {p['I_err']:.1e} | "
+                     f"{p['mu']:.4f} ± {p['mu_err']:.4f} | {'yes' if p['steady'] else '**no**'} "
+                     f"({p.get('transient_extensions', 0)}) | {gs} | {p['source']} |")
+    means = {}
+    lines += ["", "| Δt | points | weighted mean μ | mean I | scatter of the seeds: χ² (dof) |", "|---|---|---|---|---|"]
+    for f in dts:
+        mu = np.array([p["mu"] for p in points if p["dt_fraction"] == f])
+        e = np.array([p["mu_err"] for p in points if p["dt_fraction"] == f])
+        I = np.array([p["I"] for p in points if p["dt_fraction"] == f])
+        w = 1 / e**2
+        m, se = float((w * mu).sum() / w.sum()), float(w.sum() ** -0.5)
+        c2 = float((w * (mu - m) ** 2).sum())
+        means[f] = {"mu": m, "mu_err": se, "I": float(I.mean()), "n": int(mu.size), "chi2": c2, "dof": int(mu.size - 1)}
+        lines.append(f"| τ_c/{1 / f:.0f} | {mu.size} | {m:.4f} ± {se:.4f} | {I.mean():.2e} | {c2:.2f} ({mu.size - 1}) |")
+    d_mu = means[dts[1]]["mu"] - means[dts[0]]["mu"]
+    d_se = float(np.hypot(means[dts[1]]["mu_err"], means[dts[0]]["mu_err"]))
+    lines += ["", f"Δμ (τ_c/{1 / dts[1]:.0f} − τ_c/{1 / dts[0]:.0f}) = {d_mu:+.4f} ± {d_se:.4f} "
+              f"({d_mu / d_se:+.1f} σ); ΔI = {means[dts[1]]['I'] - means[dts[0]]['I']:+.1e}.", "",
+              "Row 0 fitted with each time step's points beside its other points (V ≥ 0.025), A refitted on "
+              "the row's annuli (the point estimate; the interval is the row's):", "",
+              "| points at V = 0.005 | μ_s | μ_0 | b | C | A |", "|---|---|---|---|---|---|"]
+    fits = {}
+    for f in dts:
+        fit, law = _fit(shared + [p for p in points if p["dt_fraction"] == f])
+        A = None if law is None else rf.refit_A(doc, law).A
+        fits[f] = {"fit": fit, "A": A}
+        se = fit.get("stderr") or {}
+        lines.append(f"| τ_c/{1 / f:.0f} | " + " | ".join(
+            f"{fit[k]:.{nd}f} ± {se.get(k, float('nan')):.{nd}f}" for k, nd in (("mu_s", 3), ("mu0", 3), ("b", 2), ("C", 4)))
+            + f" | {'–' if A is None else f'{A:.2f}'} |")
+    lo, hi = doc["result"]["A"]["interval"]
+    moves, ok = _moves(fits[dts[0]]["fit"], fits[dts[1]]["fit"])
+    lines += ["", f"From τ_c/{1 / dts[0]:.0f} to τ_c/{1 / dts[1]:.0f}: " + "; ".join(
+        f"{k} {m}" for k, m in zip(PARAMS, moves)) + f"; A {fits[dts[0]]['A']:.2f} → {fits[dts[1]]['A']:.2f} "
+        f"(the row's interval [{lo:.2f}, {hi:.2f}]). The joint move against chance: `null.md`."]
+    out = {"mu_surf": mu_surf, "V": V, "dt_fractions": dts, "points": points, "means": {str(k): v for k, v in means.items()},
+           "delta_mu": d_mu, "delta_mu_err": d_se, "fits": {str(k): v for k, v in fits.items()},
+           "A_interval": [lo, hi]}
+    (HERE / "lowest_v_dt.json").write_text(json.dumps(out, indent=1, default=float) + "\n")
+    (HERE / "lowest_v_dt.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
 
 
 def _move_stats(a, b):
@@ -310,8 +424,8 @@ def _block_autocorrelation(docs, runs):
 
 
 def cmd_null(args):
-    """The shortcut tests against chance: each comparison of summary.json (the 50 x 50 cell) and
-    with_v.json (V = 0.005 added) done again on points drawn from the study's own law with the
+    """The shortcut tests against chance: each comparison of summary.json (the 50 x 50 cell),
+    with_v.json (V = 0.005 added) and lowest_v_dt.json (its time step) done again on points drawn from the study's own law with the
     measured errors, so that nothing changes but the noise.  How often the issue's criterion
     (every parameter within one standard error) fails then, and how far out in that null
     distribution each measured move lies.  No simulation."""
@@ -336,12 +450,19 @@ def cmd_null(args):
         comparisons.append((row["mu_surf"], "the 50 x 50 cell (V ≥ 0.025) against the study's 30 x 20",
                             row["small"], row["big"], False))
     for row in json.loads((HERE / "with_v.json").read_text()):
-        study = docs[row["mu_surf"]]["result"]["planar"]
+        study = [p for p in docs[row["mu_surf"]]["result"]["planar"] if p["V"] > row["point"]["V"]]
         comparisons.append((row["mu_surf"], "V = 0.005 added to the study's points", study,
                             study + [row["point"]], True))
+    if (HERE / "lowest_v_dt.json").is_file():
+        dt = json.loads((HERE / "lowest_v_dt.json").read_text())
+        shared = [p for p in docs[dt["mu_surf"]]["result"]["planar"] if p["V"] > dt["V"]]
+        a, b = ([p for p in dt["points"] if p["dt_fraction"] == f] for f in dt["dt_fractions"])
+        comparisons.append((dt["mu_surf"], f"V = {dt['V']:g} at Δt = τ_c/{1 / dt['dt_fractions'][1]:.0f} "
+                            f"instead of τ_c/{1 / dt['dt_fractions'][0]:.0f} (the study's other points shared)",
+                            shared + a, shared + b, len(shared)))
     rng = np.random.default_rng(args.seed)
     out, lines = [], ["# The shortcut tests against chance (generated by `validation/planar_shortcuts.py null`)", "",
-                      f"Each comparison of `summary.md` and `with_v.md` done again {args.n} times on points drawn "
+                      f"Each comparison of `summary.md`, `with_v.md` and `lowest_v_dt.md` done again {args.n} times on points drawn "
                       "from the study's own Eq. 5 fit (its 30 × 20 points) at the measured I with the "
                       "measured standard errors (Gaussian), each set fitted as the real one is: what the "
                       "comparison gives when the shortcut changes nothing.  z: a parameter's move over the "
@@ -356,9 +477,13 @@ def cmd_null(args):
         Ib, mb, eb = arrays(b_pts)
         fa, fb = fit(Ia, ma, ea), fit(Ib, mb, eb)
         z_obs, T_obs = _move_stats(fa, fb)
-        if nested:       # b_pts = a_pts + extra points: draw the shared ones once
+        if nested is True:       # b_pts = a_pts + extra points: draw the shared ones once
             I, err = Ib, eb
             sets = (np.arange(Ia.size), np.arange(Ib.size))
+        elif nested:             # the first `nested` points of both sets are the same points
+            k = nested
+            I, err = np.concatenate([Ia, Ib[k:]]), np.concatenate([ea, eb[k:]])
+            sets = (np.arange(Ia.size), np.concatenate([np.arange(k), Ia.size + np.arange(Ib.size - k)]))
         else:
             I, err = np.concatenate([Ia, Ib]), np.concatenate([ea, eb])
             sets = (np.arange(Ia.size), Ia.size + np.arange(Ib.size))
@@ -385,9 +510,13 @@ def cmd_null(args):
               "(validation/table2) " + ", ".join(f"{m:g}: {f['chi2']:.1f}/{f['dof']}" for m, f in fits)
               + f"; together {c2:.1f} for {dof} degrees of freedom (p = {chi2_dist.sf(c2, dof):.2f})."]
     acf = _block_autocorrelation(docs.values(), args.runs) if args.runs else None
+    where = "the rows' run files, from --runs"
+    if acf is None and (HERE / "null.json").is_file():     # kept from the last run that had the run files
+        acf = json.loads((HERE / "null.json").read_text()).get("block_autocorrelation")
+        where = "kept from the last `null --runs DIR`: the rows' run files"
     if acf:
-        lines += ["", "The window's blocks independent? Lag-1 autocorrelation of the planar blocks' μ (the "
-                  f"rows' run files, from --runs), mean over the rows at each V (independent "
+        lines += ["", "The window's blocks independent? Lag-1 autocorrelation of the planar blocks' μ ("
+                  f"{where}), mean over the rows at each V (independent "
                   "blocks: -1/n_blocks): " + ", ".join(f"V = {V:g}: {r:+.2f} ({n})" for V, r, n in acf) + "."]
     out = {"comparisons": out, "block_autocorrelation": acf, "rows_chi2": [{"mu_surf": m, "chi2": f["chi2"], "dof": f["dof"]} for m, f in fits],
            "pooled": {"chi2": c2, "dof": dof, "p": float(chi2_dist.sf(c2, dof))}}
@@ -412,6 +541,10 @@ def main():
     wv = sub.add_parser("with-v", help="the committed rows fitted again with the paper's lowest V added")
     wv.add_argument("--runs", required=True, help="the --out folder of lowest_v.toml's campaign")
     wv.set_defaults(func=cmd_with_v)
+    dt = sub.add_parser("lowest-v-dt", help="V = 0.005 at mu_surf = 0 at tau_c/50 against tau_c/100, several seeds")
+    dt.add_argument("--runs", nargs="*", default=[], help="more planar run files at V = 0.005 (other seeds)")
+    dt.add_argument("--mu-surf", type=float, default=0.0)
+    dt.set_defaults(func=cmd_lowest_v_dt)
     nl = sub.add_parser("null", help="the shortcut tests against chance: the same comparisons on points drawn "
                         "from the study's law (no simulation)")
     nl.add_argument("--n", type=int, default=1000, help="null replicates per comparison (default 1000)")
