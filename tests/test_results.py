@@ -125,6 +125,12 @@ def test_study_preset_is_table2_at_table1_sizes():
     assert st.planar["steady"] == "test" and min(st.planar["V"]) <= 0.025
     assert 100.0 in st.calibration["transients"] and st.calibration["transient_window"] == 200.0
     assert not st.warnings()
+    # the paper's lowest V only where leaving it out moves the fit (mu_surf = 0), at tau_c/50
+    low = [(s["material"]["mu_surf"], s["dt_fraction"]) for s in st.runs()
+           if s["kind"] == "planar" and s["cell"]["V"] < min(st.planar["V"])]
+    assert low == [(0.0, 0.02)]
+    assert all(s["dt_fraction"] == st.campaign["dt_fraction"] for s in st.runs()
+               if s["kind"] == "planar" and s["cell"]["V"] >= min(st.planar["V"]))
 
 
 def test_paper_preset_validates_and_starts_on_a_scheduler(tmp_path, monkeypatch, capsys):
