@@ -168,3 +168,22 @@ def test_dask_workers_report_progress_while_they_run(tmp_path, monkeypatch):
                                     "travel_steady = 120.0\ntravel_average = 10.0")
     run_campaign(Campaign.from_toml(text), tmp_path, scheduler="local:1", progress=False)
     assert any(d > 0 for d in seen), "no progress reported from inside a run"
+
+
+def test_a_worker_that_crashes_stops_the_campaign_and_says_what_to_do(tmp_path):
+    """A worker killed by a segmentation fault (as by a corrupt numba cache) ends the campaign
+    with a line naming the run and the cache folder to remove; the other worker stops too."""
+    from ngf._kernel_cache import cache_dir
+
+    toml = slow_campaign(tmp_path)
+    out = tmp_path / "out"
+    proc, pids = start_and_wait_for_workers(toml, out)
+    os.kill(pids[0], signal.SIGSEGV)
+    proc.wait(timeout=60)
+    err = proc.stderr.read()
+    assert proc.returncode != 0
+    assert "died (exit code -11): a segmentation fault" in err and cache_dir() in err, err[-2000:]
+    t1 = time.time()
+    while any(alive(p) for p in pids) and time.time() - t1 < 10:
+        time.sleep(0.1)
+    assert not any(alive(p) for p in pids), "a worker outlived its campaign"

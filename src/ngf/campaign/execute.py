@@ -331,6 +331,22 @@ def _worker(spec, checkpoint, path, slot, threads, progress, totals, queue, pare
         queue.put((slot, "error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
 
 
+def _death_hint(exitcode):
+    """What a worker's exit code suggests.  A segmentation fault in a kernel is most often numba's
+    cache left inconsistent by two processes that compiled the same parallel kernel into it at
+    once (numba issue 10128: a parallel kernel's cache is two files, written one after the
+    other); from then on every process that loads it crashes, until the folder is removed."""
+    import signal
+
+    if exitcode != -signal.SIGSEGV:
+        return ""
+    from ngf._kernel_cache import cache_dir
+
+    return (f": a segmentation fault. If it happens again, the cache of compiled kernels may be "
+            f"corrupt (two processes compiling into an empty cache at once can leave it so): remove "
+            f"{cache_dir()} and run the same command again (finished runs are kept)")
+
+
 def _run_local(specs, todo, workers, folder, finish, bar, cost, rebalance):
     import multiprocessing as mp
     import queue as queue_mod
@@ -397,7 +413,7 @@ def _run_local(specs, todo, workers, folder, finish, bar, cost, rebalance):
                     except queue_mod.Empty:
                         running.pop(k)
                         raise RuntimeError(f"the worker of {run_path(folder, specs[todo[k]]).name} "
-                                           f"died (exit code {proc.exitcode})") from None
+                                           f"died (exit code {proc.exitcode}){_death_hint(proc.exitcode)}") from None
             now = time.perf_counter()
             bar.update({k: (progress[k], totals[k] or cost[todo[k]], cost[todo[k]]) for k in running})
             if now - last >= STATUS_EVERY:
