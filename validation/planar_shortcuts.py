@@ -256,12 +256,10 @@ PARAMS = ("mu_s", "mu0", "b", "C")
 def _dt_points(doc, runs):
     """The V = 0.005 points of lowest_v_dt: the study's own (row 0's result folder), the
     τ_c/100 one of with_v.json (lowest_v.toml's run) and those of the run files ``runs``."""
-    import numpy as np
+    import xarray as xr
 
     from ngf.campaign import Campaign
     from ngf.campaign.analysis import planar_point
-    import xarray as xr
-
     from ngf.campaign.cache import load_verified
 
     mu_surf = doc["result"]["mu_surf"]
@@ -292,7 +290,7 @@ def _dt_points(doc, runs):
     keys = [(p["dt_fraction"], p["seed"]) for p in points]
     if len(set(keys)) != len(keys):
         raise SystemExit(f"two points with the same time step and seed: {sorted(keys)}")
-    return mu_surf, V, sorted(points, key=lambda p: (-p["dt_fraction"], p["seed"])), np
+    return mu_surf, V, sorted(points, key=lambda p: (-p["dt_fraction"], p["seed"]))
 
 
 def cmd_lowest_v_dt(args):
@@ -301,10 +299,12 @@ def cmd_lowest_v_dt(args):
     scatter about it against their errors), and row 0 fitted with the points of each time step
     beside its other points, with A refitted on its annuli.  ``null`` tests the fits' move
     against chance."""
+    import numpy as np
+
     from ngf.report import results as rf
 
     doc = {d["result"]["mu_surf"]: d for d in rf.load(TABLE2)}[args.mu_surf]
-    mu_surf, V, points, np = _dt_points(doc, args.runs)
+    mu_surf, V, points = _dt_points(doc, args.runs)
     dts = sorted({p["dt_fraction"] for p in points})
     if len(dts) != 2:
         raise SystemExit(f"points at time steps {dts}: give runs at two")
