@@ -448,11 +448,11 @@ def cmd_null(args):
     comparisons = []
     for row in json.loads((HERE / "summary.json").read_text()):
         comparisons.append((row["mu_surf"], "the 50 x 50 cell (V ≥ 0.025) against the study's 30 x 20",
-                            row["small"], row["big"], False))
+                            row["small"], row["big"], 0))
     for row in json.loads((HERE / "with_v.json").read_text()):
         study = [p for p in docs[row["mu_surf"]]["result"]["planar"] if p["V"] > row["point"]["V"]]
         comparisons.append((row["mu_surf"], "V = 0.005 added to the study's points", study,
-                            study + [row["point"]], True))
+                            study + [row["point"]], len(study)))
     if (HERE / "lowest_v_dt.json").is_file():
         dt = json.loads((HERE / "lowest_v_dt.json").read_text())
         shared = [p for p in docs[dt["mu_surf"]]["result"]["planar"] if p["V"] > dt["V"]]
@@ -472,23 +472,16 @@ def cmd_null(args):
                       "| μ_surf | comparison | z measured: μ_s, μ_0, b, C | p of each |z| | T measured | p of T | "
                       "null replicates passing 'every parameter within 1 σ' |",
                       "|---|---|---|---|---|---|---|"]
-    for mu_surf, what, a_pts, b_pts, nested in comparisons:
+    for mu_surf, what, a_pts, b_pts, k in comparisons:     # the first k points of both sets are the same
         Ia, ma, ea = arrays(a_pts)
         Ib, mb, eb = arrays(b_pts)
         fa, fb = fit(Ia, ma, ea), fit(Ib, mb, eb)
         z_obs, T_obs = _move_stats(fa, fb)
-        if nested is True:       # b_pts = a_pts + extra points: draw the shared ones once
-            I, err = Ib, eb
-            sets = (np.arange(Ia.size), np.arange(Ib.size))
-        elif nested:             # the first `nested` points of both sets are the same points
-            k = nested
-            I, err = np.concatenate([Ia, Ib[k:]]), np.concatenate([ea, eb[k:]])
-            sets = (np.arange(Ia.size), np.concatenate([np.arange(k), Ia.size + np.arange(Ib.size - k)]))
-        else:
-            I, err = np.concatenate([Ia, Ib]), np.concatenate([ea, eb])
-            sets = (np.arange(Ia.size), Ia.size + np.arange(Ib.size))
+        # the shared points are drawn once (k = 0: two independent sets; k = len(a): b is a plus points)
+        I, err = np.concatenate([Ia, Ib[k:]]), np.concatenate([ea, eb[k:]])
+        sets = (np.arange(Ia.size), np.concatenate([np.arange(k), Ia.size + np.arange(Ib.size - k)]))
         zs, Ts, failed = _null_comparison(fa, I, err, sets, args.n, rng)
-        p_z = [(np.abs(zs[:, k]) >= abs(z_obs[k])).mean() for k in range(4)]
+        p_z = [(np.abs(zs[:, j]) >= abs(z_obs[j])).mean() for j in range(4)]
         p_T = float((Ts >= T_obs).mean())
         passing = float((np.abs(zs) <= 1.0).all(axis=1).mean())
         out.append({"mu_surf": mu_surf, "comparison": what, "z": z_obs.tolist(), "T": T_obs,
