@@ -120,6 +120,66 @@ def test_a_failed_start_leaves_the_folder_as_it_found_it(tmp_path, monkeypatch):
     assert sorted(p.name for p in old.iterdir()) == ["notes.txt"]
 
 
+def _contents(folder):
+    """Every file under ``folder``, with its bytes."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_a_scheduler_that_does_not_answer_leaves_the_folder_as_it_found_it(tmp_path, monkeypatch, capsys):
+    """`ngf reproduce --scheduler ADDR` where no scheduler answers: one line naming the
+    scheduler, exit 2, and the output folder as it was: gone if it was not there, its files
+    (an earlier campaign's log and runs) unchanged and nothing added if it was.  Dask is
+    replaced by a connection that fails as ``execute.connect`` fails where no scheduler
+    answers, so that the test needs no Dask (the next test has the real one)."""
+    import ngf.campaign.execute as ex
+    from ngf.cli import main
+    from ngf.errors import ParameterError
+
+    def no_scheduler(sched):
+        raise ParameterError(f"scheduler = {sched[1]!r}: no Dask scheduler answers there (timed out)")
+    monkeypatch.setattr(ex, "check_scheduler", ex.parse_scheduler)        # as if Dask were installed
+    monkeypatch.setattr(ex, "connect", no_scheduler)
+    addr = "tcp://127.0.0.1:9"
+
+    def reproduce(out):
+        rc = main(["reproduce", "--campaign", str(TINY), "--scheduler", addr, "--out", str(out), "--quiet"])
+        err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("ngf: warning:")]
+        assert rc == 2 and len(err) == 1, err          # (the tiny campaign's narrow sector: a warning)
+        assert err[0].startswith(f"ngf: error: scheduler = '{addr}': "), err
+
+    new = tmp_path / "new"
+    reproduce(new)
+    assert not new.exists()
+    old = tmp_path / "old"
+    (old / "runs").mkdir(parents=True)
+    (old / "notes.txt").write_text("mine")
+    (old / "campaign.log").write_text("an earlier campaign's log\n")
+    (old / "campaign.toml").write_text("# an earlier campaign\n")
+    run_path(old, Campaign.load(TINY).runs()[0]).write_bytes(b"an earlier, damaged run")
+    before = _contents(old)
+    reproduce(old)
+    assert _contents(old) == before
+    assert sorted(str(p.relative_to(old)) for p in old.rglob("*")) == sorted([*before, "runs"])
+
+
+def test_a_dask_scheduler_that_does_not_answer_is_one_line_and_no_folder(tmp_path, capsys):
+    """The same with Dask's own client (the connection timeout shortened), and an address
+    Dask cannot parse."""
+    pytest.importorskip("dask.distributed")
+    import dask
+
+    from ngf.cli import main
+
+    for addr in ("tcp://127.0.0.1:9", "nonsense://x"):
+        out = tmp_path / "out"
+        with dask.config.set({"distributed.comm.timeouts.connect": "2s"}):
+            rc = main(["reproduce", "--campaign", str(TINY), "--scheduler", addr, "--out", str(out), "--quiet"])
+        err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("ngf: warning:")]
+        assert rc == 2 and len(err) == 1, err
+        assert err[0].startswith(f"ngf: error: scheduler = '{addr}': "), err
+        assert not out.exists()
+
+
 def test_cores_freed_by_finished_runs_go_to_the_runs_still_going(tmp_path, monkeypatch):
     """With two workers on two cores, the last run takes the second core when the other
     ends (logged), and the results are those of a campaign run one run at a time."""

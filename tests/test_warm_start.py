@@ -83,3 +83,31 @@ def test_the_run_hash_follows_the_start_file(sources, tmp_path):
     shutil.copy(sources["annular"][2], copy)           # another file of the same cell under the same name
     h2 = run_hash(Campaign.from_toml(text).runs()[-1])
     assert h1 != h2
+
+
+def test_a_shipped_state_is_named_with_or_without_its_suffix():
+    from ngf.campaign.spec import _with_start
+    from ngf.dem.cells.protocol import start_path
+
+    assert start_path("ngf:annular_R25_musurf0.4") == start_path("ngf:annular_R25_musurf0.4.nc")
+    cell = AnnularCell(R=25.0, start="ngf:annular_R25_musurf0.4")
+    assert cell.start == "ngf:annular_R25_musurf0.4"
+    a, b = ({"cell": {"start": f"ngf:annular_R25_musurf0.4{s}"}} for s in ("", ".nc"))
+    assert _with_start(a)["start_sha256"] == _with_start(b)["start_sha256"]    # a campaign's too
+
+
+def test_an_unknown_shipped_state_lists_those_there_are(tmp_path, capsys):
+    from ngf.campaign.spec import _with_start
+    from ngf.cli import main
+
+    with pytest.raises(ParameterError, match="start = 'ngf:annular_R30'"):
+        AnnularCell(R=25.0, start="ngf:annular_R30")
+    with pytest.raises(ParameterError, match="start = 'ngf:annular_R30'"):       # in a campaign
+        _with_start({"cell": {"start": "ngf:annular_R30"}})
+    assert main(["dem", "annular", "--start", "ngf:annular_R30", "--quiet", "--out", str(tmp_path / "r.nc")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("ngf: error: start = 'ngf:annular_R30': "), err
+    for name in ("annular_R25_musurf0.4", "annular_R50_musurf0.4", "annular_R100_musurf0.4"):
+        assert f"'ngf:{name}'" in err, err
+    assert list(tmp_path.iterdir()) == []

@@ -28,8 +28,8 @@ def _log_to(folder):
 def run_campaign(campaign, folder, workers=None, scheduler=None, progress=True, rebalance=True):
     """Execute the runs of ``campaign`` into ``folder/runs`` (cache-aware).
 
-    A start that fails before any run began (a scheduler that cannot be used, say) leaves
-    the folder as it found it.
+    A start that fails before any run began (a scheduler that cannot be used or does not
+    answer, say) leaves the folder as it found it.
     """
     from ngf.campaign.execute import check_scheduler, execute
     from ngf.io import write_text
@@ -47,7 +47,7 @@ def run_campaign(campaign, folder, workers=None, scheduler=None, progress=True, 
         write_index(campaign.runs(), folder)
         return done
     except ParameterError:
-        if not any((folder / "runs").glob("*.nc*")):      # nothing was run: leave no trace
+        if not _new_runs(folder, before):        # nothing was run: leave no trace
             log.removeHandler(h)
             h.close()
             _restore(folder, before)
@@ -57,23 +57,44 @@ def run_campaign(campaign, folder, workers=None, scheduler=None, progress=True, 
         h.close()
 
 
+#: the files a campaign's start writes into its folder, besides ``runs/``
+START_FILES = ("campaign.log", "campaign.toml", "status.json")
+
+
 def _snapshot(folder):
-    """What ``folder`` holds now (None if it does not exist)."""
-    return None if not folder.exists() else {p.name for p in folder.iterdir()}
+    """What ``folder`` holds now (None if it does not exist): the names in it and in its
+    ``runs/``, and the bytes of its START_FILES."""
+    if not folder.exists():
+        return None
+    runs = folder / "runs"
+    return {"names": {p.name for p in folder.iterdir()},
+            "runs": {p.name for p in runs.iterdir()} if runs.is_dir() else set(),
+            "files": {n: (folder / n).read_bytes() for n in START_FILES if (folder / n).is_file()}}
+
+
+def _new_runs(folder, before):
+    """The run files and checkpoints in ``folder/runs`` that were not there at ``before``."""
+    old = set() if before is None else before["runs"]
+    return [p for p in (folder / "runs").glob("*.nc*") if p.name not in old]
 
 
 def _restore(folder, before):
-    """Remove what a failed start created in ``folder`` (and the folder, if it created that)."""
+    """Remove what a failed start created in ``folder`` (and the folder, if it created that),
+    and give the START_FILES it rewrote or appended to their earlier bytes."""
     import shutil
 
     if not folder.exists():
         return
+    names = set() if before is None else before["names"]
     for p in folder.iterdir():
-        if before is None or p.name not in before:
+        if p.name not in names:
             if p.is_dir() and not any(p.rglob("*.nc")):
                 shutil.rmtree(p, ignore_errors=True)
-            elif p.is_file() and p.name in ("campaign.log", "campaign.toml", "status.json"):
+            elif p.is_file() and p.name in START_FILES:
                 p.unlink()
+    for name, data in ({} if before is None else before["files"]).items():
+        if (folder / name).read_bytes() != data:
+            (folder / name).write_bytes(data)
     if before is None and not any(folder.iterdir()):
         folder.rmdir()
 

@@ -28,6 +28,7 @@ import json
 import logging
 import os
 import signal
+import sys
 import time
 from pathlib import Path
 
@@ -40,6 +41,8 @@ log = logging.getLogger("ngf.campaign")
 STOP_GRACE = 20.0
 #: seconds between two writes of status.json
 STATUS_EVERY = 2.0
+#: seconds between two progress lines where stderr is not a terminal (a log file)
+PROGRESS_EVERY = 60.0
 
 
 def build(spec):
@@ -203,6 +206,7 @@ def execute(specs, folder, workers=None, scheduler=None, progress=True, rebalanc
         return results
     cost = {i: estimated_cost(specs[i]) for i in todo}
     todo.sort(key=lambda i: -cost[i])           # longest first: the critical path first
+    connection = None if sched is None else connect(sched)   # (before the bar, which would wait at 0 %)
     bar = _Bar(sum(cost.values()), len(todo), progress)
     done = []
 
@@ -217,12 +221,12 @@ def execute(specs, folder, workers=None, scheduler=None, progress=True, rebalanc
         log.info("finished %s (%s, %d grains, %d steps, %.0f s, %.3g grain-steps/s)", path.name,
                  specs[i]["kind"], info["n_grains"], info["steps"], info["wall_time_s"],
                  info["grain_steps_per_s"])
-        bar.finish(cost[i], info["n_grains"] * info["steps"])
+        bar.finish(cost[i], info["n_grains"] * info["steps"], path.name)
 
     t0 = time.perf_counter()
     try:
-        if sched is not None:
-            _run_dask(specs, todo, sched, finish, bar, cost)
+        if connection is not None:
+            _run_dask(specs, todo, connection, finish, bar, cost)
         else:
             workers = workers or min(len(todo), os.cpu_count() or 1)
             _run_local(specs, todo, workers, folder, finish, bar, cost, rebalance)
@@ -233,42 +237,68 @@ def execute(specs, folder, workers=None, scheduler=None, progress=True, rebalanc
 
 
 class _Bar:
-    """The campaign's progress bar: grain-steps of finished runs plus those reported by the
-    running ones; the total grows when a run turns out longer than estimated."""
+    """The campaign's progress: grain-steps of finished runs plus those reported by the
+    running ones; the total grows when a run turns out longer than estimated.
+
+    On a terminal, a bar that rewrites itself; where stderr is not a terminal (a log file),
+    one line per finished run and one progress line every ``PROGRESS_EVERY`` seconds (runs
+    done, grain-steps done, time elapsed, ETA)."""
 
     def __init__(self, total, n_runs, show):
         self.n_runs = n_runs
         self.n_done = 0
         self.base = 0.0           # grain-steps of finished runs
         self.total = float(total)
+        self.shown = self.total   # the total as shown: never shrinks
+        self.pos = 0.0            # grain-steps done, finished runs and running ones
+        self.t0 = self.last = time.monotonic()
+        self.lines = show and not sys.stderr.isatty()
         self.bar = None
-        if show:
+        if show and not self.lines:
             from tqdm import tqdm
 
             self.bar = tqdm(total=self.total, unit="grain-step", unit_scale=True, dynamic_ncols=True,
                             desc=f"campaign 0/{n_runs} runs", smoothing=0.05)
 
     def update(self, running):
-        """``running``: {key: (done grain-steps, total grain-steps of the run now)}."""
-        if self.bar is None:
-            return
+        """``running``: {key: (done grain-steps, total grain-steps of the run now, its estimate)}."""
         extra = sum(max(0.0, t - e) for d, t, e in running.values())
-        pos = self.base + sum(d for d, _, _ in running.values())
-        want = self.total + extra
-        if want > self.bar.total:
-            self.bar.total = want
-        self.bar.n = min(pos, self.bar.total)
-        self.bar.refresh()
+        self.shown = max(self.shown, self.total + extra)
+        self.pos = min(self.base + sum(d for d, _, _ in running.values()), self.shown)
+        if self.bar is not None:
+            self.bar.total = self.shown
+            self.bar.n = self.pos
+            self.bar.refresh()
+        elif self.lines and time.monotonic() - self.last >= PROGRESS_EVERY:
+            self.last = time.monotonic()
+            self._say(self._progress())
 
-    def finish(self, estimate, actual):
+    def finish(self, estimate, actual, name):
+        """Run ``name``, estimated at ``estimate`` grain-steps, is done after ``actual``."""
         self.n_done += 1
         self.base += actual
         self.total += max(0.0, actual - estimate)
+        self.shown = max(self.shown, self.total)
+        self.pos = min(self.base, self.shown)
         if self.bar is not None:
             self.bar.set_description(f"campaign {self.n_done}/{self.n_runs} runs")
-            self.bar.total = max(self.bar.total, self.total)
-            self.bar.n = min(self.base, self.bar.total)
+            self.bar.total = self.shown
+            self.bar.n = self.pos
             self.bar.refresh()
+        elif self.lines:
+            self._say(f"finished {name} ({self._progress()})")
+
+    def _progress(self):
+        from tqdm import tqdm
+
+        elapsed = time.monotonic() - self.t0
+        eta = "?" if self.pos <= 0 else tqdm.format_interval(elapsed * (self.shown - self.pos) / self.pos)
+        return (f"{self.n_done}/{self.n_runs} runs, {tqdm.format_sizeof(self.pos)}/"
+                f"{tqdm.format_sizeof(self.shown)} grain-steps, {tqdm.format_interval(elapsed)} elapsed, ETA {eta}")
+
+    @staticmethod
+    def _say(line):
+        print(f"campaign: {line}", file=sys.stderr, flush=True)
 
     def close(self):
         if self.bar is not None:
@@ -471,16 +501,28 @@ class _Status:
             pass
 
 
-def _run_dask(specs, todo, sched, finish, bar, cost):
-    from dask.distributed import Client, LocalCluster, Variable, wait
+def connect(sched):
+    """A Dask client of a parsed scheduler address, and the local cluster it started (None
+    for a remote scheduler).  ParameterError naming the address when no scheduler answers
+    there (after Dask's connection timeout) or Dask cannot read it."""
+    from dask.distributed import Client, LocalCluster
 
-    cluster = None
     if sched[0] == "local":
         cluster = LocalCluster(n_workers=sched[1], threads_per_worker=1, processes=True,
                                dashboard_address=None)
-        client = Client(cluster)
-    else:
-        client = Client(sched[1])
+        return Client(cluster), cluster
+    try:
+        return Client(sched[1]), None
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"scheduler = {sched[1]!r}: no Dask scheduler answers there ({exc})") from None
+
+
+def _run_dask(specs, todo, connection, finish, bar, cost):
+    """Run ``todo`` on Dask; ``connection``: the client and cluster of :func:`connect`
+    (closed at the end)."""
+    from dask.distributed import Variable, wait
+
+    client, cluster = connection
     try:
         futs = {}
         for rank, i in enumerate(todo):

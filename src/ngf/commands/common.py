@@ -34,7 +34,8 @@ def add_run_args(p, travel="wall travel [d]", defaults=(100.0, 200.0)):
                    help=f"with --steady test: the most {travel} of the run (default 3000)")
     g.add_argument("--start", default="loose",
                    help="loose (default: the paper's random start) | a run or state file of the same cell "
-                        "to start from its final configuration")
+                        "to start from its final configuration (ngf:NAME for a state shipped with ngf, "
+                        "e.g. ngf:annular_R25_musurf0.4)")
     g.add_argument("--seed", type=int, default=0, help="random seed of the start (default 0)")
     g.add_argument("--integrator", default="verlet", help="verlet | gear3 (default verlet)")
     g.add_argument("--dt-fraction", type=float, default=0.01, help="Δt/τ_c (default 0.01)")

@@ -50,19 +50,42 @@ def check_protocol(cell, period):
                              f"travel_steady + travel_average = {cell.travel_steady + cell.travel_average:g}")
 
 
-#: a ``start`` of this form names a state file shipped with ngf (``ngf/data/states/NAME``)
+#: a ``start`` of this form names a state file shipped with ngf (``ngf/data/states/NAME``,
+#: ``NAME`` with or without its ``.nc``)
 PACKAGED = "ngf:"
 
 
-def start_path(start):
-    """The file a ``start`` other than ``"loose"`` names (``ngf:NAME`` for a shipped state)."""
+def _states_folder():
+    """The folder of the states shipped with ngf."""
+    from importlib import resources
     from pathlib import Path
 
-    if start.startswith(PACKAGED):
-        from importlib import resources
+    return Path(str(resources.files("ngf").joinpath("data", "states")))
 
-        return Path(str(resources.files("ngf").joinpath("data", "states", start[len(PACKAGED):])))
-    return Path(start)
+
+def shipped_states():
+    """The names of the states shipped with ngf, without their ``.nc`` (``annular_R25_musurf0.4``, ...)."""
+    import re
+
+    names = [p.name[:-3] for p in _states_folder().iterdir() if p.name.endswith(".nc")]
+    return sorted(names, key=lambda n: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", n)])
+
+
+def start_path(start):
+    """The file a ``start`` other than ``"loose"`` names: a path, or ``ngf:NAME`` for a shipped
+    state (ParameterError listing the shipped states when there is none of that name)."""
+    from pathlib import Path
+
+    if not start.startswith(PACKAGED):
+        return Path(start)
+    name = start[len(PACKAGED):]
+    for file in (name, name + ".nc"):
+        path = _states_folder() / file
+        if path.is_file():
+            return path
+    allowed = ", ".join(f"'{PACKAGED}{n}'" for n in shipped_states())
+    raise ParameterError(f"start = {start!r}: not a state shipped with ngf; allowed values are 'loose', "
+                         f"the path of a run or state file, or one of {allowed}")
 
 
 def load_start(cell):
