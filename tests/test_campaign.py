@@ -179,6 +179,14 @@ def test_fit_commands_on_run_files(done, tiny, tmp_path, capsys):
     cli(["fit", "A", "--local", str(local), *annular, "--n-boot", "5", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert {"A", "interval", "objective", "status", "n_points", "verdict", "per_geometry"} <= set(out)
+    jack = tmp_path / "jack.json"
+    assert cli(["fit", "A", "--local", str(local), *annular, "--interval", "jackknife",
+                "--out", str(jack), "--quiet"]) == 0
+    j = json.loads(jack.read_text())
+    assert j["A"] == pytest.approx(out["A"], rel=1e-6) and j["interval_method"] == "jackknife"
+    assert j["interval"][0] < j["A"] < j["interval"][1] and j["interval"] != out["interval"]
+    assert cli(["fit", "A", "--local", str(local), *annular, "--interval", "seeds"]) == 2
+    assert "interval = 'seeds'" in capsys.readouterr().err
     cli(["fit", "A", "--local", str(local), *annular, "--n-boot", "5"])     # a human summary
     text = capsys.readouterr().out
     assert text.startswith("A = ") and "R = 10: " in text and len(text.splitlines()) <= 3
@@ -191,6 +199,28 @@ def test_fit_commands_on_run_files(done, tiny, tmp_path, capsys):
     bad.write_text("not netcdf")
     assert cli(["fit", "local", str(bad)]) == 2
     assert "not a readable NetCDF file" in capsys.readouterr().err
+
+
+def test_calibration_interval_jackknife(done, tiny):
+    """calibration.interval = "jackknife": the same A from the same runs, its interval from the
+    refits without each block of each annulus; the default stays out of the settings (and so
+    out of earlier results' keys); an unknown way is refused in one line."""
+    from ngf.campaign.analysis import analyse
+
+    assert "interval" not in tiny.calibration and "interval" not in tiny.to_dict()["calibration"]
+    d = tiny.to_dict()
+    d["calibration"]["interval"] = "jackknife"
+    jk = Campaign.from_dict(d)
+    assert jk.to_dict()["calibration"]["interval"] == "jackknife"
+    (boot,), _ = analyse(tiny, done)
+    (jack,), ex = analyse(jk, done)
+    assert jack["A"]["A"] == pytest.approx(boot["A"]["A"], rel=1e-12)
+    assert jack["A"]["interval"] != boot["A"]["interval"]
+    n_blocks = [p["n_blocks"] for p in ex[0]["profiles"]]
+    assert [j.size for j in ex[0]["A"].jackknife] == n_blocks
+    d["calibration"]["interval"] = "seeds"
+    with pytest.raises(ParameterError, match="calibration.interval = 'seeds'"):
+        Campaign.from_dict(d)
 
 
 def test_preset_show_round_trips(capsys):

@@ -174,6 +174,28 @@ def test_batches_merge_the_window_blocks_for_the_errors(study, two):
     assert s2["steady"] == s4["steady"] and s2["drifting"] == s4["drifting"]
 
 
+def test_a_profile_remade_from_its_batches_is_the_profile(study, two):
+    """What the jackknife refits (ngf.calibrate.profile_of_batches) is, with every batch, the
+    profile the measurement makes: the same mu, I, noise floor, wall stress ratio and R_o."""
+    import numpy as np
+
+    from ngf.calibrate import profile_of_batches
+    from ngf.campaign.analysis import annular_profile
+    from ngf.campaign.cache import load_verified, run_path
+
+    spec = [s for s in two.runs() if s["kind"] == "annular"][0]
+    ds = load_verified(run_path(study / "runs", spec), spec)
+    for k in (0, 2):
+        p, _, _ = annular_profile(ds, batches=k)
+        q = profile_of_batches(p)
+        assert q["n_blocks"] == p["n_blocks"] == (k or 4)
+        for key in ("mu", "I", "I_floor"):
+            np.testing.assert_allclose(q[key], p[key], rtol=1e-9, atol=1e-15)
+        assert q["mu_wall"] == pytest.approx(p["mu_wall"], rel=1e-12) and q["Ro"] == pytest.approx(p["Ro"], rel=1e-12)
+        drop = profile_of_batches(p, [1, 2, 3] if k == 0 else [1])
+        assert drop["n_blocks"] == (3 if k == 0 else 1) and not np.allclose(drop["I"], p["I"])
+
+
 def test_figures_for_print_and_numbers_rounded_to_their_errors(study, tmp_path, capsys):
     from ngf.report import figures
     from ngf.report.tables import pm

@@ -76,6 +76,9 @@ THRESHOLDS = {
     "points": 10,                   # fewest points of one geometry
 }
 
+#: the ways :func:`fit_A` makes its interval (see there)
+INTERVAL_METHODS = ("t", "percentile", "jackknife")
+
 _LOG_FLOOR = -700.0  # ln of the smallest I considered (NGF I = 0 maps here)
 
 
@@ -364,7 +367,7 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
     n_scan = check_number("n_scan", n_scan, 3, None, integer=True)
     n_boot = check_number("n_boot", n_boot, 0, None, integer=True)
     level = check_number("level", level, 0.0, 1.0, lo_open=True, hi_open=True)
-    interval_method = check_choice("interval_method", interval_method, ("t", "percentile"))
+    interval_method = check_choice("interval_method", interval_method, INTERVAL_METHODS)
     seed = check_number("seed", seed, 0, None, integer=True)
     check_number("d", d, 0.0, None, lo_open=True)
     check_number("P", P, 0.0, None, lo_open=True)
@@ -396,7 +399,7 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
         raise ParameterError("profiles: mu_boot/I_boot given for some profiles only; give them for all or none")
     if given:
         n_boot = min(n_boot, min(pr.boot[0].shape[0] for pr in profs))
-    if n_boot > 0 and status in (0, 2):
+    if n_boot > 0 and status in (0, 2) and interval_method != "jackknife":
         rng = np.random.default_rng(seed)
         for b in range(n_boot):
             rep = []
@@ -421,8 +424,15 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
             else:
                 n_fail += 1
     boots = np.array(boots)
-    interval = _interval(A, boots, level, interval_method,
-                         min(_units(pr, c) for pr, c in zip(profs, counts) if c > 0))
+    interval, jack = (math.nan, math.nan), None
+    if interval_method != "jackknife":
+        interval = _interval(A, boots, level, interval_method,
+                             min(_units(pr, c) for pr, c in zip(profs, counts) if c > 0))
+    elif status in (0, 2):
+        opts = dict(I_range=rng_I, bc=bc, A_bounds=(A_lo, A_hi), n_scan=n_scan, n_boot=0, level=level,
+                    weighted=weighted, d=d, P=P, m=m, n=n, xatol=xatol)
+        interval, jack, n_fail = _jackknife_interval(rheology, profiles, A, opts)
+        n_boot = sum(j.size for j in jack)
     if n_fail:
         message += f"; {n_fail} of {n_boot} bootstrap replicates failed (edge of A_bounds or no points)"
     return CalibrationResult(A=float(A), interval=interval, objective=float(J), status=status,
@@ -431,7 +441,79 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
                                             for pr in profs],
                              per_profile=_per_profile(data, profs, A, rng_I) if np.isfinite(A) else [],
                              scan_A=scan_A, scan_objective=scan_J, bootstrap=boots, level=level,
-                             n_boot=n_boot, n_boot_failed=int(n_fail))
+                             n_boot=n_boot, n_boot_failed=int(n_fail), jackknife=jack,
+                             interval_method=interval_method)
+
+
+def profile_of_batches(profile, sel=None):
+    """The calibration profile of the batches ``sel`` (indices; default all) of
+    ``profile["batches"]``: every quantity the fit uses recomputed from those batches alone,
+    as :func:`ngf.measure.radial_profiles` makes them from a window's blocks — ``mu = |σ_rθ|/P``
+    and ``I = |s|/sqrt(P)`` from the batches' means of the signed shear rate ``s``, ``σ_rθ`` and
+    ``P`` (d = m = 1), the noise floor ``I_floor`` from their scatter, and the annulus' own
+    ``mu_wall = <S_w>/P_w`` and ``Ro = <Ro>``.
+
+    ``profile["batches"]`` holds arrays ``s, sigma_rt, P`` (shape (k, n_r), on the profile's
+    points) and ``S_w, Ro`` (shape (k,)), and the scalar ``P_w``; the batches are consecutive
+    stretches of the run's window (:func:`ngf.campaign.analysis.annular_profile` with
+    ``batches``).  Returns a new profile without ``batches`` or bootstrap replicates.
+    """
+    from ngf.measure.windows import Z_FLOOR
+
+    b = profile["batches"]
+    k = np.asarray(b["s"]).shape[0]
+    sel = np.arange(k) if sel is None else np.asarray(sel, int)
+    s, srt, Pm = (np.asarray(b[key], float)[sel] for key in ("s", "sigma_rt", "P"))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s_mean, Pbar = s.mean(axis=0), Pm.mean(axis=0)
+        se_s = s.std(axis=0, ddof=1) / math.sqrt(sel.size) if sel.size > 1 else np.full(s_mean.shape, np.nan)
+        out = {key: v for key, v in profile.items()
+               if key not in ("batches", "mu_boot", "I_boot", "mu_blocks", "I_blocks", "I_err")}
+        out.update(mu=np.abs(srt.mean(axis=0)) / Pbar, I=np.abs(s_mean) / np.sqrt(Pbar),
+                   I_floor=Z_FLOOR * se_s / np.sqrt(Pbar),
+                   mu_wall=float(np.mean(np.asarray(b["S_w"], float)[sel])) / float(b.get("P_w", 1.0)),
+                   Ro=float(np.mean(np.asarray(b["Ro"], float)[sel])), n_blocks=int(sel.size))
+    return out
+
+
+def _jackknife_interval(rheology, profiles, A, opts):
+    """The delete-one-batch jackknife interval of ``A`` (``interval_method="jackknife"``).
+
+    For each annulus j and each of its k_j batches i, A is refitted with that annulus'
+    profile remade from its other batches (:func:`profile_of_batches`: the wall stress, the
+    outer radius and the noise floor included) and the others as given.  The annuli are
+    independent runs, so the variances add (a stratified jackknife):
+    ``s² = Σ_j (k_j − 1)/k_j Σ_i (ln A_(j,i) − mean_i ln A_(j,i))²``, and the interval is
+    ``A exp(∓ t s)`` with ``t`` Student's at ``min_j k_j − 1`` degrees of freedom.
+    Returns (interval, the leave-one-out A per annulus, failed refits)."""
+    from scipy.stats import t as student_t
+
+    missing = [i for i, p in enumerate(profiles) if p.get("batches") is None]
+    if missing:
+        raise ParameterError(f"interval_method = 'jackknife': profiles {missing} carry no batches "
+                             "(give each profile its 'batches', see profile_of_batches)")
+    var, jack, n_fail, ks = 0.0, [], 0, []
+    for j, p in enumerate(profiles):
+        k = int(np.asarray(p["batches"]["s"]).shape[0])
+        if k < 3:
+            raise ParameterError(f"profiles[{j}]: {k} batches; the jackknife needs at least 3")
+        ks.append(k)
+        loo = []
+        for i in range(k):
+            sub = list(profiles)
+            sub[j] = profile_of_batches(p, np.delete(np.arange(k), i))
+            r = fit_A(rheology, sub, **opts)
+            loo.append(r.A if r.status == 0 and r.A > 0 else math.nan)
+        loo = np.array(loo)
+        n_fail += int(np.sum(~np.isfinite(loo)))
+        jack.append(loo)
+        ln = np.log(loo[np.isfinite(loo)])
+        if ln.size >= 2:
+            var += (ln.size - 1) / ln.size * float(np.sum((ln - ln.mean()) ** 2))
+    if n_fail > sum(ks) // 2:
+        return (math.nan, math.nan), jack, n_fail
+    half = float(student_t.ppf((1 + opts["level"]) / 2, min(ks) - 1)) * math.sqrt(var)
+    return (A * math.exp(-half), A * math.exp(half)), jack, n_fail
 
 
 def _units(pr, count):

@@ -122,6 +122,7 @@ def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0, batc
     """
     from ngf.measure import radial_profiles
     from ngf.measure.blocks import rebin
+    from ngf.measure.radial import shear_rate_signed
 
     nb = int(ds.sizes["block"])
     prof_ds = rebin(ds, batches) if 0 < batches < nb else ds
@@ -137,6 +138,12 @@ def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0, batc
             "n_blocks": pr["n_blocks"]}
     if n_boot > 0:
         prof.update(mu_boot=pr["mu_boot"][:, inner], I_boot=pr["I_boot"][:, inner])
+    theta = float(ds.attrs["cell_theta"])
+    prof["batches"] = {"s": shear_rate_signed(r, pr["v_theta_blocks"])[:, inner],
+                       "sigma_rt": pr["sigma_rt_blocks"][:, inner], "P": pr["P_blocks"][:, inner],
+                       "S_w": np.abs(prof_ds["block_torque"].values) / (R * R * theta),
+                       "Ro": np.asarray(prof_ds["block_Ro"].values, float),
+                       "P_w": float(ds.attrs.get("cell_P_w", 1.0))}
     summary = {"R": R, "sector": float(ds.attrs["cell_sector"]), "V": float(ds.attrs["cell_V"]),
                "Ro": pr["Ro_mean"], "S_w": pr["S_w"], "S_w_err": pr["S_w_err"], "mu_wall": pr["mu_wall"],
                "mu_wall_eq6_fit": K / R ** 2, "P_outer": pr["P_outer"], "P_outer_err": pr["P_outer_err"],
@@ -182,6 +189,13 @@ def spread_about_local(loc, profiles, I_range):
             "mu_s": float(loc.mu_s), "n_points": int(d.size), "per_geometry": rows}
 
 
+def interval_method(cal):
+    """fit_A's ``interval_method`` for a campaign's calibration settings (``interval``)."""
+    from ngf.campaign.spec import INTERVALS
+
+    return INTERVALS[cal.get("interval", "bootstrap")]
+
+
 def local_rheology_of(mu_surf):
     """The paper's Table 2 fit of μ_loc for this μ_surf."""
     from ngf.published import local_rheology
@@ -198,7 +212,7 @@ def A_with_law(loc, profiles, cal, seed):
 
     try:
         r = fit_A(loc, profiles, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
-                  n_boot=cal["n_boot"], seed=seed)
+                  n_boot=cal["n_boot"], seed=seed, interval_method=interval_method(cal))
     except ParameterError as exc:
         return {"A": None, "message": str(exc)}
     return {"A": r.A, "interval": list(r.interval), "rms_log_I": r.rms_log_I}
@@ -236,7 +250,7 @@ def A_against_transient(loc, runs, cal, seed):
                  for w, sd in zip(wins, seeds)]
         try:
             res = fit_A(loc, profs, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
-                        n_boot=cal["n_boot"], seed=seed)
+                        n_boot=cal["n_boot"], seed=seed, interval_method=interval_method(cal))
         except ParameterError as exc:
             out.append({"T": float(T), "A": None, "message": str(exc)})
             continue
@@ -305,7 +319,8 @@ def analyse(campaign, folder):
         else:
             try:
                 A = fit_A(loc, usable, I_range=tuple(cal["I_range"]), bc=cal["bc"],
-                          A_bounds=tuple(cal["A_bounds"]), n_boot=cal["n_boot"], seed=campaign.campaign["seed"])
+                          A_bounds=tuple(cal["A_bounds"]), n_boot=cal["n_boot"], seed=campaign.campaign["seed"],
+                          interval_method=interval_method(cal))
             except ParameterError as exc:
                 res["A"] = {"status": "failed", "message": str(exc)}
             else:

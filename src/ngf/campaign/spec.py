@@ -17,7 +17,10 @@ A campaign is a TOML file and the same thing as a :class:`Campaign` object::
                           the annulus, the conventions the paper's Table 2 and Eq. 9 imply),
                           transients, transient_window (A from the windows of that length
                           starting at each of these wall travels, cut from the runs' records),
-                          batches (0: the annuli's blocks; k: merged into k batches first)
+                          batches (0: the annuli's blocks; k: merged into k batches first),
+                          interval ("bootstrap": the batches resampled, the wall stress held;
+                          "jackknife": A refitted without each batch of each annulus, every
+                          quantity remade; see ngf.calibrate.fit_A)
     [[override]]          one material's runs of one cell with a protocol of their own:
                           mu_surf, cell ("planar" | "annular"), R (annular) or V (planar) to
                           pick one run (all of that cell when absent), and any of
@@ -101,7 +104,9 @@ PREDICTION_CELLS = {"gravity_shear": ("gravity-shear", ("V",)), "chute": ("chute
 CALIBRATION_KEYS = {"I_range": ("floats", [5e-4, 5e-2]), "bc": (str, "dirichlet"), "n_boot": (int, 200),
                     "A_bounds": ("floats", [0.05, 5.0]), "stress": (str, "contact"),
                     "average": (str, "area"), "transients": ("floats0", []),
-                    "transient_window": (float, 200.0), "batches": (int, 0)}
+                    "transient_window": (float, 200.0), "batches": (int, 0), "interval": (str, "bootstrap")}
+#: the ways the calibration makes A's interval: calibration.interval -> fit_A's interval_method
+INTERVALS = {"bootstrap": "t", "jackknife": "jackknife"}
 #: the keys an [[override]] may change (the selectors mu_surf, cell, R and V pick the runs)
 OVERRIDE_KEYS = {"travel_steady": float, "travel_average": float, "travel_max": float,
                  "n_snapshots": int, "n_blocks": int, "dt_fraction": float, "mu_w": float, "weight": float}
@@ -261,6 +266,8 @@ class Campaign:
             opt = CELL_OPTIONAL if sec in PREDICTION_CELLS else OPTIONAL
             cells[sec] = [_table(f"{sec}[{i}]", a, SECTIONS[sec], opt) for i, a in enumerate(t)]
         calib = _table("calibration", d.get("calibration", {}), CALIBRATION_KEYS)
+        if calib["interval"] == CALIBRATION_KEYS["interval"][1]:
+            del calib["interval"]           # (the default stays out of earlier results' keys)
         ov = d.get("override", [])
         if not isinstance(ov, list):
             raise ParameterError("override: expected [[override]] tables")
@@ -421,6 +428,7 @@ class Campaign:
         check_choice("calibration.average", self.calibration["average"], tuple(AVERAGES))
         check_number("calibration.n_boot", self.calibration["n_boot"], 0, 100000, integer=True)
         check_number("calibration.batches", self.calibration["batches"], 0, 100000, integer=True)
+        check_choice("calibration.interval", self.calibration.get("interval", "bootstrap"), tuple(INTERVALS))
         check_number("calibration.transient_window", self.calibration["transient_window"], 0.0, 1e6, lo_open=True)
         for i, T in enumerate(self.calibration["transients"]):
             check_number(f"calibration.transients[{i}]", T, 0.0, 1e6)

@@ -24,6 +24,14 @@ def register(sub):
                    help="window of the inertial number I fitted (default 5e-4 5e-2)")
     a.add_argument("--bc", default="dirichlet", help="fluidity wall condition: dirichlet | neumann (default dirichlet)")
     a.add_argument("--n-boot", type=int, default=200, help="bootstrap replicates (default 200)")
+    a.add_argument("--interval", default="bootstrap",
+                   help="how A's interval is made: bootstrap (the blocks or batches resampled, the wall "
+                        "stress held) | jackknife (A refitted without each batch of each run, every "
+                        "quantity remade; default bootstrap)")
+    a.add_argument("--batches", type=int, default=0,
+                   help="merge each run's window into this many batches of consecutive blocks first "
+                        "(0, the default: its blocks); batches longer than the creep's correlation time "
+                        "make the interval hold")
     a.add_argument("--out", default=None, help="write the result as JSON to this file")
     add_output_flags(a, quiet="no summary on stdout")
     a.set_defaults(func=fit_A)
@@ -94,15 +102,27 @@ def fit_A(args):
     from ngf.calibrate import fit_A as fit
     from ngf.campaign.analysis import _clean, annular_profile
 
+    import numpy as np
+
+    from ngf.campaign.spec import INTERVALS
+    from ngf.errors import check_choice, check_number
+
     loc = _load_local(args.local)
+    method = INTERVALS[check_choice("interval", args.interval, tuple(INTERVALS))]
+    check_number("batches", args.batches, 0, 100000, integer=True)
+    check_number("n_boot", args.n_boot, 0, 100000, integer=True)
     profiles, summaries = [], []
-    for p in args.runs:
-        prof, summ, _ = annular_profile(_open(p, "annular"))
+    # each run its own bootstrap stream, as a campaign gives them
+    seeds = np.random.SeedSequence(0).spawn(len(args.runs))
+    for p, sd in zip(args.runs, seeds):
+        prof, summ, _ = annular_profile(_open(p, "annular"), n_boot=args.n_boot if method == "t" else 0,
+                                        seed=sd, batches=args.batches)
         profiles.append(prof)
         summaries.append(summ)
-    res = fit(loc, profiles, I_range=tuple(args.I_range), bc=args.bc, n_boot=args.n_boot)
+    res = fit(loc, profiles, I_range=tuple(args.I_range), bc=args.bc, n_boot=args.n_boot, interval_method=method)
     verdict = res.assess(steady=[(f"the annulus R = {s['R']:g}", s["steady"]) for s in summaries])
-    out = {"A": res.A, "interval": list(res.interval), "objective": res.objective, "status": int(res.status),
+    out = {"A": res.A, "interval": list(res.interval), "interval_method": args.interval, "batches": args.batches,
+           "objective": res.objective, "status": int(res.status),
            "message": res.message, "n_points": int(res.n_points), "rms_log_I": res.rms_log_I,
            "verdict": verdict["verdict"], "reasons": verdict["reasons"], "summary": verdict["summary"],
            "per_geometry": [{k: p[k] for k in ("R", "n_points", "rms", "bias", "resolved")} for p in res.per_profile],
