@@ -64,6 +64,32 @@ def test_merged_report_equals_the_campaign_report(study, two, tmp_path):
     assert a == b
 
 
+def test_fig5_shades_the_window_each_material_was_fitted_in(study, two, tmp_path, monkeypatch):
+    """Fig. 5 shades the campaign's calibration window (calibration.I_range), from a campaign
+    and from result folders alike, not the default one."""
+    from ngf.report import figures
+
+    seen = []
+    draw = figures.ngf_vs_dem
+    monkeypatch.setattr(figures, "ngf_vs_dem", lambda res, dat, path, I_range=None: (
+        seen.append(I_range), draw(res, dat, path, I_range=I_range))[1])
+    d = two.to_dict()
+    d["calibration"]["I_range"] = [1e-3, 3e-2]
+    other = Campaign.from_dict(d)
+    folder = tmp_path / "c"
+    shutil.copytree(study / "runs", folder)
+    report(other, folder)
+    assert seen and all(r == (1e-3, 3e-2) for r in seen)
+    res = tmp_path / "r"
+    shutil.copytree(study / "results", res)
+    doc = json.loads((res / "musurf0p4" / "result.json").read_text())
+    doc["campaign"]["calibration"]["I_range"] = [2e-3, 2e-2]
+    (res / "musurf0p4" / "result.json").write_text(json.dumps(doc))
+    seen.clear()
+    assert cli(["report", str(res), "--quiet"]) == 0
+    assert (2e-3, 2e-2) in seen and (5e-4, 5e-2) in seen
+
+
 def test_report_rebuilds_from_result_folders_alone(study, tmp_path, monkeypatch):
     import ngf.campaign.execute as ex
 

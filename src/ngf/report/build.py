@@ -27,7 +27,8 @@ def write_report(meta, folder, results, data, snapshots=()):
     """Write every output file of a report into ``folder``; return their paths.
 
     ``meta``: :func:`campaign_meta` of a campaign, or what
-    :func:`ngf.report.results.merged_report` gathers from result folders; ``data``: each
+    :func:`ngf.report.results.merged_report` gathers from result folders (with each
+    material's own calibration window, ``I_ranges``: {mu_surf: I_range}); ``data``: each
     material's figure arrays (:func:`ngf.report.results.as_arrays`); ``snapshots``: (title,
     run Dataset) pairs whose final state is drawn (a campaign's report only: result folders
     keep no configuration)."""
@@ -51,7 +52,8 @@ def write_report(meta, folder, results, data, snapshots=()):
     for res, dat in zip(results, data):
         t = _tag(res["mu_surf"])
         p = figdir / f"fig5_mu_I_musurf{t}.png"
-        figures.ngf_vs_dem(res, dat, p)
+        I_range = meta.get("I_ranges", {}).get(res["mu_surf"], meta["calibration"]["I_range"])
+        figures.ngf_vs_dem(res, dat, p, I_range=tuple(I_range))      # the window this material was fitted in
         figs.append((f"Fig. 5: NGF against DEM, μ_surf = {res['mu_surf']:g}", p))
         p = figdir / f"velocity_musurf{t}.png"
         figures.velocity_profiles(res, dat, p)

@@ -198,5 +198,6 @@ def merged_report(folder, out=None):
             "n_runs": sum(len(d["runs"]) for d in docs), "versions": versions,
             "campaigns": "\n".join(f"# {Path(d['path']).name}/campaign.toml\n"
                                    + Campaign.from_dict(d["campaign"]).to_toml() for d in docs),
-            "runs": {d["result"]["mu_surf"]: d["runs"] for d in docs}}
+            "runs": {d["result"]["mu_surf"]: d["runs"] for d in docs},
+            "I_ranges": {d["result"]["mu_surf"]: d["campaign"]["calibration"]["I_range"] for d in docs}}
     return write_report(meta, Path(out or folder), results, data)
