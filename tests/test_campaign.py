@@ -10,10 +10,11 @@ from pathlib import Path
 
 import pytest
 
-from ngf.campaign import Campaign, report, reproduce, run_campaign
+from ngf.campaign import Campaign, run_campaign
 from ngf.campaign.cache import load_verified, run_path
 from ngf.cli import main
 from ngf.errors import ParameterError
+from ngf.report.study import report, reproduce
 
 TINY = Path(__file__).parent / "data" / "tiny_campaign.toml"
 FIGS = {"fig3_4_planar_mu_I.png", "fig5_mu_I_musurf0p4.png", "fig6_A_mu_s.png", "velocity_musurf0p4.png",

@@ -7,11 +7,12 @@ from pathlib import Path
 
 import pytest
 
-from ngf.campaign import Campaign, reproduce
+from ngf.campaign import Campaign
 from ngf.campaign.predictions import constants_of
 from ngf.campaign.spec import is_calibration
 from ngf.cli import main
 from ngf.errors import ParameterError
+from ngf.report.study import reproduce
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE2 = ROOT / "validation" / "table2"
@@ -106,12 +107,12 @@ def test_reproduce_writes_a_prediction_folder_and_report_rebuilds_it_without_run
 
 def test_a_current_prediction_folder_is_skipped(results, monkeypatch):
     d, _ = results
-    import ngf.campaign as camp
+    import ngf.report.study as study
 
     def boom(*a, **k):
         raise AssertionError("ran a campaign whose result folder is current")
 
-    monkeypatch.setattr(camp, "run_campaign", boom)
+    monkeypatch.setattr(study, "run_campaign", boom)
     reproduce(campaign(), d / "cache", workers=2, progress=False, results=d / "results")
 
 

@@ -5,10 +5,11 @@ from pathlib import Path
 
 import pytest
 
-from ngf.campaign import Campaign, report, reproduce
+from ngf.campaign import Campaign
 from ngf.cli import main
 from ngf.errors import ParameterError
 from ngf.report import results as rf
+from ngf.report.study import report, reproduce
 
 TINY = Path(__file__).parent / "data" / "tiny_campaign.toml"
 #: the tiny campaign for two materials, with A also fitted in a window cut from the records

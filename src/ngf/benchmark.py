@@ -11,13 +11,15 @@ import copy
 import statistics
 import time
 
+from ngf.dem import AnnularCell, PlanarCell
+from ngf.dem.integrators import INTEGRATORS
+from ngf.dem.run import Simulation
 from ngf.errors import ParameterError, check_choice
+from ngf.material import Material
 
 
 def make_cell(cell="planar", gap=50.0, width=50.0, R=100.0, V=None, grow_time=2.0):
     """The cell a benchmark runs in (planar: gap × width; annular: Table 1 radius R)."""
-    from ngf.dem import AnnularCell, PlanarCell
-
     check_choice("cell", cell, ("planar", "annular"))
     if cell == "planar":
         return PlanarCell(V=0.5 if V is None else V, gap=gap, width=width,
@@ -28,8 +30,6 @@ def make_cell(cell="planar", gap=50.0, width=50.0, R=100.0, V=None, grow_time=2.
 def prepare(cell, material, seed=0, warmup=10.0, threads=1, skin=0.3, stages=20,
             integrator="verlet", sort=None):
     """A Simulation of ``cell`` in a dense sheared state (growth, then ``warmup`` of shear)."""
-    from ngf.dem.run import Simulation
-
     sim = Simulation(cell, material, seed=seed, integrator=integrator, skin=skin,
                      threads=threads, sort=sort)
     n_grow = int(cell.grow_time / sim.dt)
@@ -41,8 +41,6 @@ def prepare(cell, material, seed=0, warmup=10.0, threads=1, skin=0.3, stages=20,
 
 
 def set_integrator(sim, name):
-    from ngf.dem.integrators import INTEGRATORS
-
     check_choice("integrator", name, tuple(INTEGRATORS))
     sim.integrator = name
     sim.integ = INTEGRATORS[name]
@@ -68,8 +66,6 @@ def throughput(cell="planar", gap=50.0, width=50.0, R=100.0, V=None, mu_surf=0.4
     Returns a dict: n_grains, steps, repeats, threads, cell, V, mu_surf,
     grain_steps_per_s (integrator → median figure), and every repeat's figure (all).
     """
-    from ngf.material import Material
-
     for name in integrators:
         check_choice("integrator", name, ("verlet", "gear3"))
     if not integrators:

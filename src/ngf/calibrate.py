@@ -48,6 +48,11 @@ misfit per geometry, the fraction of points above the noise floor, the failed
 bootstrap replicates, the width of the interval, and (given by the caller) the
 stationarity of the runs — into a verdict with reasons in words; the thresholds are
 ``THRESHOLDS`` (see :func:`assess`).
+
+From run files: :func:`planar_point` (:func:`point_of_run`) gives a planar run's bulk point,
+the input of :meth:`ngf.rheology.LocalRheology.fit`; :func:`annular_profile`
+(:func:`profile_of_run`) an annular run's profile, the input of :func:`fit_A`; both with the
+stationarity of the run's window (:func:`ngf.measure.stationarity.steady_summary`).
 """
 from __future__ import annotations
 
@@ -57,10 +62,16 @@ import numpy as np
 
 from ngf.errors import ParameterError, check_choice, check_number
 from ngf.continuum import solve_annular
-from ngf.continuum.annular import _annulus_scales, default_points
+from ngf.continuum.annular import annulus_scales, default_points
 from ngf.continuum.fluidity import BCS, check_rheology
+from ngf.measure import planar_bulk, radial_profiles
+from ngf.measure.blocks import rebin
+from ngf.measure.bulk import Z_FLOOR
+from ngf.measure.radial import shear_rate_signed
+from ngf.measure.stationarity import steady_summary
 
-__all__ = ["fit_A", "CalibrationResult", "objective", "assess", "THRESHOLDS", "profile_of_run", "point_of_run"]
+__all__ = ["fit_A", "CalibrationResult", "objective", "assess", "THRESHOLDS", "profile_of_run", "point_of_run",
+           "planar_point", "annular_profile"]
 
 #: The thresholds of :func:`assess`, in ln I where they are misfits: ``ln 2`` is a factor 2 in
 #: I (the level at which NGF describes DEM creep in the literature), ``ln 3`` a factor 3.
@@ -191,7 +202,7 @@ class _Profile:
             return self.n_fixed
         rheology, _, d, _, _ = self.args
         return default_points(self.Ro - self.R, A, d,
-                              *_annulus_scales(self.R, self.Ro, self.mu_wall, rheology.mu_s))[0]
+                              *annulus_scales(self.R, self.Ro, self.mu_wall, rheology.mu_s))[0]
 
     def curve(self, A, n=None, keep=False):
         """(mu ascending, ln I) of the NGF solution at A (cached when keep)."""
@@ -455,11 +466,9 @@ def profile_of_batches(profile, sel=None):
 
     ``profile["batches"]`` holds arrays ``s, sigma_rt, P`` (shape (k, n_r), on the profile's
     points) and ``S_w, Ro`` (shape (k,)), and the scalar ``P_w``; the batches are consecutive
-    stretches of the run's window (:func:`ngf.campaign.analysis.annular_profile` with
-    ``batches``).  Returns a new profile without ``batches`` or bootstrap replicates.
+    stretches of the run's window (:func:`annular_profile` with ``batches``).  Returns a new
+    profile without ``batches`` or bootstrap replicates.
     """
-    from ngf.measure.windows import Z_FLOOR
-
     b = profile["batches"]
     k = np.asarray(b["s"]).shape[0]
     sel = np.arange(k) if sel is None else np.asarray(sel, int)
@@ -625,8 +634,6 @@ def profile_of_run(ds, stress="contact", average="area", n_boot=200, seed=0, bat
     (blocks resampled, seeded: give each annulus its own ``seed``, e.g. from
     ``numpy.random.SeedSequence(0).spawn(n)``).  ``stress``, ``average``, ``batches`` as in
     a campaign's ``[calibration]`` (docs/campaigns.md)."""
-    from ngf.campaign.analysis import annular_profile
-
     return annular_profile(ds, stress=stress, average=average, n_boot=n_boot, seed=seed, batches=batches)[0]
 
 
@@ -635,6 +642,55 @@ def point_of_run(ds, stress="contact", average="area"):
     stationarity of its window: a dict of ``V, I, I_err, mu, mu_err, P, phi, gamma_dot,
     I_floor, steady, ...``; a list of them is the input of
     :meth:`ngf.rheology.LocalRheology.fit` (``I``, ``mu``, ``sigma = mu_err``)."""
-    from ngf.campaign.analysis import planar_point
-
     return planar_point(ds, stress=stress, average=average)
+
+
+def planar_point(ds, stress="contact", average="area"):
+    """The bulk point of one planar run (:func:`point_of_run`): ``V``, the bulk values of
+    :func:`ngf.measure.planar_bulk` (``I, I_err, mu, mu_err, P, phi, gamma_dot, I_floor``),
+    ``n_grains`` and the stationarity of its window (:func:`ngf.measure.stationarity.steady_summary`)."""
+    b = planar_bulk(ds, stress=stress, average=average)
+    keys = ("I", "I_err", "mu", "mu_err", "P", "phi", "gamma_dot", "I_floor")
+    return {"V": float(ds.attrs["cell_V"]), **{k: float(b[k]) for k in keys}, "n_grains": int(ds.attrs["n_grains"]),
+            **steady_summary(ds)}
+
+
+def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0, batches=0):
+    """The calibration input of one annular run (a profile for :func:`fit_A`), its summary
+    numbers, and the full radial profiles (:func:`profile_of_run` gives the profile alone).
+
+    The profile holds the points 2 d or more from either wall: ``r, mu, I, I_err,
+    I_floor`` (the noise floor: points at or below it are not fitted), the run's ``R``,
+    mean ``Ro`` and ``mu_wall = S_w/P_w``, its ``n_blocks``, and with ``n_boot > 0`` the
+    bootstrap replicates ``mu_boot, I_boot`` (blocks resampled with replacement, seeded),
+    and the ``batches`` :func:`profile_of_batches` remakes it from.
+    ``batches > 0``: the window's blocks are merged into that many batches of consecutive
+    blocks first (:func:`ngf.measure.blocks.rebin`), so that the jackknife errors and the
+    bootstrap resample stretches longer than the creep's correlation time; the stationarity
+    test still sees every block.
+    """
+    nb = int(ds.sizes["block"])
+    prof_ds = rebin(ds, batches) if 0 < batches < nb else ds
+    pr = radial_profiles(prof_ds, stress=stress, average=average, n_boot=n_boot, seed=seed)
+    R = float(ds.attrs["cell_R"])
+    r = pr["r"]
+    inner = (r > r[0] + 2.0) & (r < r[-1] - 2.0) & np.isfinite(pr["mu"])
+    # Eq. 6 fit: μ(r) = K / r² by least squares over the gap (2 d from the walls)
+    x = 1.0 / r[inner] ** 2
+    K = float(np.sum(x * pr["mu"][inner]) / np.sum(x * x)) if inner.any() else float("nan")
+    prof = {"R": R, "Ro": pr["Ro_mean"], "mu_wall": pr["mu_wall"], "r": r[inner], "mu": pr["mu"][inner],
+            "I": pr["I"][inner], "I_err": pr["I_err"][inner], "I_floor": pr["I_floor"][inner],
+            "n_blocks": pr["n_blocks"]}
+    if n_boot > 0:
+        prof.update(mu_boot=pr["mu_boot"][:, inner], I_boot=pr["I_boot"][:, inner])
+    theta = float(ds.attrs["cell_theta"])
+    prof["batches"] = {"s": shear_rate_signed(r, pr["v_theta_blocks"])[:, inner],
+                       "sigma_rt": pr["sigma_rt_blocks"][:, inner], "P": pr["P_blocks"][:, inner],
+                       "S_w": np.abs(prof_ds["block_torque"].values) / (R * R * theta),
+                       "Ro": np.asarray(prof_ds["block_Ro"].values, float),
+                       "P_w": float(ds.attrs.get("cell_P_w", 1.0))}
+    summary = {"R": R, "sector": float(ds.attrs["cell_sector"]), "V": float(ds.attrs["cell_V"]),
+               "Ro": pr["Ro_mean"], "S_w": pr["S_w"], "S_w_err": pr["S_w_err"], "mu_wall": pr["mu_wall"],
+               "mu_wall_eq6_fit": K / R ** 2, "P_outer": pr["P_outer"], "P_outer_err": pr["P_outer_err"],
+               "n_grains": int(ds.attrs["n_grains"]), **steady_summary(ds)}
+    return prof, summary, pr

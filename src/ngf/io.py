@@ -1,17 +1,22 @@
 """Atomic file output and run metadata.
 
 Every result file is written to a temporary name in the destination folder
-and renamed into place, so a reader never sees a half-written file.
+and renamed into place, so a reader never sees a half-written file;
+:func:`jsonable` makes results JSON-ready (every layer that writes JSON uses it).
 """
 from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 from ngf import __version__
+from ngf.errors import ParameterError
 
 
 @contextlib.contextmanager
@@ -51,14 +56,25 @@ def write_text(path, text):
     return Path(path)
 
 
+def jsonable(x):
+    """JSON-ready: numpy scalars as Python numbers, non-finite numbers as None."""
+    if isinstance(x, dict):
+        return {k: jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, (np.integer, np.bool_)):
+        return x.item()
+    return x
+
+
 def write_json(path, obj):
     return write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
 
 
 def check_writable(path, name="out"):
     """Raise ParameterError early if ``path`` cannot be written (before any work)."""
-    from ngf.errors import ParameterError
-
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     if path.is_dir():
@@ -75,8 +91,6 @@ def check_writable(path, name="out"):
 
 def check_folder_writable(path, name="out"):
     """Raise ParameterError early if the folder ``path`` cannot be created or written."""
-    from ngf.errors import ParameterError
-
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise ParameterError(f"{name} = {str(path)!r}: exists and is not a folder")
@@ -107,8 +121,6 @@ def sweep_coords(ds):
     combine="nested", concat_dim="run", join="outer")``, or map it over opened files before
     ``xarray.concat(..., dim="run", join="outer")``; a campaign's ``runs/index.csv`` says
     which file holds which run.  The data are not changed."""
-    import numpy as np
-
     ds = ds.copy()
     coords = {}
     for key, (units, name) in SWEEP_INPUTS.items():

@@ -43,7 +43,15 @@ from pathlib import Path
 
 import numpy as np
 
+from ngf import published
 from ngf.errors import ParameterError, check_choice, check_number
+from ngf.io import jsonable  # noqa: F401  (public here too: ngf.prediction.jsonable)
+from ngf.measure import radial_profiles
+from ngf.measure.gap import gap_profiles
+from ngf.rheology import LocalRheology
+
+# ngf.continuum is imported inside the functions that solve: it loads scipy.linalg, and
+# `ngf predict`'s parser imports this module for GEOMETRIES and I_MAX (docs/architecture.md)
 
 #: the geometries NGF predicts here
 GEOMETRIES = ("annular", "gravity-shear", "chute")
@@ -86,8 +94,6 @@ class Constants:
 
 def paper_constants(mu_surf):
     """The paper's Table 2 row of ``mu_surf`` (ParameterError if it has none)."""
-    from ngf import published
-
     rec = published.record(mu_surf)
     return Constants(published.local_rheology(mu_surf), float(rec["A"]), label="paper Table 2",
                      source="paper", mu_surf=float(rec["mu_surf"]))
@@ -95,8 +101,6 @@ def paper_constants(mu_surf):
 
 def constants_of_result(res, source, label):
     """Constants of one material's result dict (``local`` and ``A`` as the campaign writes)."""
-    from ngf.rheology import LocalRheology
-
     loc, A = res.get("local") or {}, res.get("A") or {}
     if loc.get("mu_s") is None or not isinstance(A, dict) or A.get("A") is None:
         raise ParameterError(f"constants = {source!r}: holds no calibrated local law and A "
@@ -311,8 +315,6 @@ def flow_of_run(ds, pressure="statics"):
     check_choice("pressure", pressure, ("statics", "measured"))
     kind = ds.attrs.get("cell_kind")
     if kind == "annular":
-        from ngf.measure import radial_profiles
-
         pr = radial_profiles(ds)
         Pw = float(ds.attrs.get("cell_P_w", 1.0))
         rw = float(ds.attrs.get("cell_wall_radius", 1.0))
@@ -320,8 +322,6 @@ def flow_of_run(ds, pressure="statics"):
         x, v, verr = pr["r"], pr["v_theta"], pr["v_theta_err"]
         lo, hi = float(ds.attrs["cell_R"]) + rw, pr["Ro_mean"] - rw
     elif kind in ("gravity-shear", "chute"):
-        from ngf.measure.gap import gap_profiles
-
         pr = gap_profiles(ds)
         rw = float(ds.attrs.get("cell_wall_radius", 1.0))
         Y = pr["top_wall_y"]
@@ -558,19 +558,6 @@ def chute_verdict(flow, prof, constants):
                  "W_crit": 0.0 if mu_w > mu_s else math.inf, "flows": bool(mu_w > mu_s),
                  "agrees": bool(mu_w > mu_s) == flows})
     return {"W": W, "mu_w": mu_w, "dem_flows": flows, "dem_I_max": top, "predictions": rows}
-
-
-def jsonable(x):
-    """JSON-ready: numpy scalars as Python numbers, non-finite numbers as None."""
-    if isinstance(x, dict):
-        return {k: jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, (np.integer, np.bool_)):
-        return x.item()
-    return x
 
 
 def as_json(cmp):

@@ -7,6 +7,7 @@ calibrated nonlocal amplitude ``A`` and the local-rheology parameters
 from __future__ import annotations
 
 from ngf.errors import ParameterError
+from ngf.rheology import LocalRheology
 
 __all__ = ["table2", "MU_SURF_VALUES", "record", "local_rheology", "nonlocal_amplitude"]
 
@@ -66,8 +67,6 @@ def record(mu_surf):
 
 def local_rheology(mu_surf):
     """The :class:`~ngf.rheology.LocalRheology` of Table 2 for ``mu_surf``."""
-    from ngf.rheology import LocalRheology
-
     r = record(mu_surf)
     return LocalRheology(r["mu_s"], r["mu0"], r["b"], r["C"])
 

@@ -11,63 +11,30 @@ run files, so ``ngf report`` can redo it without simulating.
 """
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
 
+from ngf.calibrate import annular_profile, fit_A, planar_point  # noqa: F401  (public here too)
 from ngf.campaign.cache import load_verified, run_path
-
-
-def _clean(x):
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
-
-
-#: calibration.average -> (planar, annular) stress averages (see ngf.measure.bulk)
-AVERAGES = {"area": ("area", "area"), "grains": ("grains", "grains"), "paper": ("grains", "area")}
+from ngf.campaign.spec import AVERAGES, INTERVALS, is_calibration  # noqa: F401  (AVERAGES: public here too)
+from ngf.errors import ParameterError
+from ngf.io import jsonable
+from ngf.measure import stationarity as measure_stationarity   # called through the module: a patch of it reaches here
+from ngf.measure.blocks import all_blocks, block_start_travel, window_of
+from ngf.published import local_rheology, record
+from ngf.rheology import LinearRheology, LocalRheology
 
 
 def run_stationarity(ds):
     """The stationarity test of a run file's window, computed from its blocks (so every run
     is judged by the same, current test; the copy in the file's attributes is the one its
     run made)."""
-    from ngf.measure.stationarity import stationarity
-
-    return stationarity(ds)
-
-
-def _steady_summary(ds):
-    from ngf.measure.stationarity import wall_pressure
-
-    t = run_stationarity(ds)
-    w = wall_pressure(ds)
-    return {"steady": bool(t["steady"]), "drifting": list(t["failed"]), "method": t["method"],
-            "P_wall": w["P_wall"], "P_wall_err": w["P_wall_err"], "walls_settled": w["settled"],
-            "window_start_travel": float(ds.attrs.get("window_start_travel", float("nan"))),
-            "transient_extensions": int(ds.attrs.get("transient_extensions", 0))}
-
-
-def planar_point(ds, stress="contact", average="area"):
-    from ngf.measure import planar_bulk
-
-    b = planar_bulk(ds, stress=stress, average=average)
-    keys = ("I", "I_err", "mu", "mu_err", "P", "phi", "gamma_dot", "I_floor")
-    return {"V": float(ds.attrs["cell_V"]), **{k: float(b[k]) for k in keys}, "n_grains": int(ds.attrs["n_grains"]),
-            **_steady_summary(ds)}
+    return measure_stationarity.stationarity(ds)
 
 
 def fit_local(points):
     """Eq. 5 (and the linear law) on planar points; never raises on a bad fit."""
-    from ngf.rheology import LinearRheology, LocalRheology
-
     I = np.array([p["I"] for p in points])
     mu = np.array([p["mu"] for p in points])
     err = np.array([p["mu_err"] for p in points])
@@ -81,8 +48,6 @@ def fit_local(points):
     if ok.sum() < 4:
         out.update(status="failed", message=f"{int(ok.sum())} usable planar points; Eq. 5 needs 4")
         return None, out
-    from ngf.errors import ParameterError
-
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -107,55 +72,9 @@ def fit_local(points):
     return loc, out
 
 
-def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0, batches=0):
-    """The calibration input of one annular run (a profile for :func:`ngf.calibrate.fit_A`),
-    its summary numbers, and the full radial profiles.
-
-    The profile holds the points 2 d or more from either wall: ``r, mu, I, I_err,
-    I_floor`` (the noise floor: points at or below it are not fitted), the run's ``R``,
-    mean ``Ro`` and ``mu_wall = S_w/P_w``, its ``n_blocks``, and with ``n_boot > 0`` the
-    bootstrap replicates ``mu_boot, I_boot`` (blocks resampled with replacement, seeded).
-    ``batches > 0``: the window's blocks are merged into that many batches of consecutive
-    blocks first (:func:`ngf.measure.blocks.rebin`), so that the jackknife errors and the
-    bootstrap resample stretches longer than the creep's correlation time; the stationarity
-    test still sees every block.
-    """
-    from ngf.measure import radial_profiles
-    from ngf.measure.blocks import rebin
-    from ngf.measure.radial import shear_rate_signed
-
-    nb = int(ds.sizes["block"])
-    prof_ds = rebin(ds, batches) if 0 < batches < nb else ds
-    pr = radial_profiles(prof_ds, stress=stress, average=average, n_boot=n_boot, seed=seed)
-    R = float(ds.attrs["cell_R"])
-    r = pr["r"]
-    inner = (r > r[0] + 2.0) & (r < r[-1] - 2.0) & np.isfinite(pr["mu"])
-    # Eq. 6 fit: μ(r) = K / r² by least squares over the gap (2 d from the walls)
-    x = 1.0 / r[inner] ** 2
-    K = float(np.sum(x * pr["mu"][inner]) / np.sum(x * x)) if inner.any() else float("nan")
-    prof = {"R": R, "Ro": pr["Ro_mean"], "mu_wall": pr["mu_wall"], "r": r[inner], "mu": pr["mu"][inner],
-            "I": pr["I"][inner], "I_err": pr["I_err"][inner], "I_floor": pr["I_floor"][inner],
-            "n_blocks": pr["n_blocks"]}
-    if n_boot > 0:
-        prof.update(mu_boot=pr["mu_boot"][:, inner], I_boot=pr["I_boot"][:, inner])
-    theta = float(ds.attrs["cell_theta"])
-    prof["batches"] = {"s": shear_rate_signed(r, pr["v_theta_blocks"])[:, inner],
-                       "sigma_rt": pr["sigma_rt_blocks"][:, inner], "P": pr["P_blocks"][:, inner],
-                       "S_w": np.abs(prof_ds["block_torque"].values) / (R * R * theta),
-                       "Ro": np.asarray(prof_ds["block_Ro"].values, float),
-                       "P_w": float(ds.attrs.get("cell_P_w", 1.0))}
-    summary = {"R": R, "sector": float(ds.attrs["cell_sector"]), "V": float(ds.attrs["cell_V"]),
-               "Ro": pr["Ro_mean"], "S_w": pr["S_w"], "S_w_err": pr["S_w_err"], "mu_wall": pr["mu_wall"],
-               "mu_wall_eq6_fit": K / R ** 2, "P_outer": pr["P_outer"], "P_outer_err": pr["P_outer_err"],
-               "n_grains": int(ds.attrs["n_grains"]), **_steady_summary(ds)}
-    return prof, summary, pr
-
-
 def local_law(local):
     """The :class:`~ngf.rheology.LocalRheology` of a result's ``local`` dict (None if the
     fit failed): what the figures and a merged report use instead of the fitted object."""
-    from ngf.rheology import LocalRheology
-
     if not local or local.get("mu_s") is None:
         return None
     return LocalRheology(local["mu_s"], local["mu0"], local["b"], local["C"], I_max=local.get("I_max"))
@@ -191,15 +110,11 @@ def spread_about_local(loc, profiles, I_range):
 
 def interval_method(cal):
     """fit_A's ``interval_method`` for a campaign's calibration settings (``interval``)."""
-    from ngf.campaign.spec import INTERVALS
-
     return INTERVALS[cal.get("interval", "bootstrap")]
 
 
 def local_rheology_of(mu_surf):
     """The paper's Table 2 fit of μ_loc for this μ_surf."""
-    from ngf.published import local_rheology
-
     return local_rheology(mu_surf)
 
 
@@ -207,9 +122,6 @@ def A_with_law(loc, profiles, cal, seed):
     """A from the same annular profiles with another local law (the paper's Table 2 fit, to
     tell the planar side of a difference in A from the annular side): ``A``, ``interval``,
     ``rms_log_I``, or ``message`` if the fit fails."""
-    from ngf.calibrate import fit_A
-    from ngf.errors import ParameterError
-
     try:
         r = fit_A(loc, profiles, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
                   n_boot=cal["n_boot"], seed=seed, interval_method=interval_method(cal))
@@ -227,10 +139,6 @@ def A_against_transient(loc, runs, cal, seed):
     cover is left out.  Each window is fitted with its own blocks (``batches`` is not applied:
     a short window has few).  Returns one dict per window: ``T`` (its start), ``A``,
     ``interval``, ``rms_log_I``, ``steady`` (each run's stationarity test of that window)."""
-    from ngf.calibrate import fit_A
-    from ngf.errors import ParameterError
-    from ngf.measure.blocks import all_blocks, block_start_travel, window_of
-
     out = []
     starts_of = [block_start_travel(all_blocks(ds)) for ds in runs] if cal.get("transients") else []
     for T in cal.get("transients", []):
@@ -262,9 +170,6 @@ def A_against_transient(loc, runs, cal, seed):
 
 def _paper(mu_surf):
     """The paper's Table 2 row for this μ_surf (None for frictions outside Table 2)."""
-    from ngf.errors import ParameterError
-    from ngf.published import record
-
     try:
         return record(mu_surf)
     except ParameterError:
@@ -277,16 +182,10 @@ def analyse(campaign, folder):
     Returns (results, extras): ``results`` is JSON-ready (one dict per
     material); ``extras`` holds arrays and objects for the figures.
     """
-    from ngf.calibrate import fit_A
-    from ngf.errors import ParameterError
-    from ngf.published import record
-
     specs = campaign.runs()
     results, extras = [], []
     cal = campaign.calibration
     avg_planar, avg_annular = AVERAGES[cal["average"]]
-    from ngf.campaign.spec import is_calibration
-
     for mat in campaign.materials:
         mine = [s for s in specs if s["material"] == mat and is_calibration(s)]
         planar, annular, profiles, radial = [], [], [], []
@@ -347,7 +246,7 @@ def analyse(campaign, folder):
                                                         campaign.campaign["seed"])
         res["planar_steady"] = all(p["steady"] for p in res["planar"])
         res["paper"] = _paper(mat["mu_surf"])
-        results.append(_clean(res))
+        results.append(jsonable(res))
         extras.append({"local": loc, "A": A, "planar": planar, "annular": annular, "profiles": profiles,
                        "radial": radial})
     return results, extras

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ngf.io import write_text
+
 #: bump when a change of the engine changes the numbers a run produces or the variables
 #: a run file holds (4: the kinetic stress profiles; 5: the transient's blocks, the
 #: displacement flow, records on the snapshot lattice, the stationarity test)
@@ -86,8 +88,6 @@ def write_index(specs, folder):
     (and whether its file is there), so that a sweep can be opened by parameter."""
     import csv
     import io
-
-    from ngf.io import write_text
 
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")

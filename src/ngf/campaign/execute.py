@@ -21,6 +21,11 @@ same way.  The same command resumes from the checkpoints.
 Dask (``scheduler``): workers only simulate and return the run's ``xarray.Dataset``; the
 calling process seals it and writes it into the cache, so a cluster needs no shared file
 system, and workers report their progress through a Dask ``Variable`` per run.
+
+``ngf.dem.run``'s ``AUTO_THREADS_MIN_GRAINS`` and ``idle_cores`` are read from that module when
+the threads are shared out (imported there, inside the functions), so that a change of them
+(a test's) reaches the campaign; ngf.dem.run is also the name of the function, so the module
+is not otherwise at hand here.
 """
 from __future__ import annotations
 
@@ -32,8 +37,13 @@ import sys
 import time
 from pathlib import Path
 
+from ngf._kernel_cache import cache_dir
 from ngf.campaign.cache import load_verified, run_path, seal
+from ngf.dem import CELLS, run
+from ngf.dem.run import schedule
 from ngf.errors import ParameterError
+from ngf.io import write_dataset, write_text
+from ngf.material import Material
 
 log = logging.getLogger("ngf.campaign")
 
@@ -47,9 +57,6 @@ PROGRESS_EVERY = 60.0
 
 def build(spec):
     """Material and cell objects of a run specification."""
-    from ngf.dem import CELLS
-    from ngf.material import Material
-
     mat = Material(**spec["material"])
     return mat, CELLS[spec["kind"]](**spec["cell"])
 
@@ -63,8 +70,6 @@ def n_grains(spec):
 def estimated_cost(spec):
     """Grain-steps the run will take (for ordering and the ETA; a run whose transient is
     extended takes more, and the bar grows when it reports so)."""
-    from ngf.dem.run import schedule
-
     mat, cell = build(spec)
     dt = mat.time_step(spec["dt_fraction"])
     return cell.n_grains(mat) * schedule(cell, dt)["n_total"]
@@ -77,8 +82,6 @@ def simulate(spec, checkpoint=None, threads=1, control=None):
     resumes from it, so a killed campaign loses minutes of a long run, not the run.
     ``threads`` and ``control`` (see :func:`ngf.dem.run`) do not change a number of the result.
     """
-    from ngf.dem import run
-
     mat, cell = build(spec)
     ds = run(cell, mat, seed=spec["seed"], integrator=spec["integrator"],
              dt_fraction=spec["dt_fraction"], skin=spec["skin"], threads=threads,
@@ -118,7 +121,7 @@ def threads_per_run(n_grains, workers, cores):
     (``ngf.dem.run.AUTO_THREADS_MIN_GRAINS``), else one."""
     import numba
 
-    from ngf.dem.run import AUTO_THREADS_MIN_GRAINS
+    from ngf.dem.run import AUTO_THREADS_MIN_GRAINS     # read when called (module notes)
 
     if n_grains < AUTO_THREADS_MIN_GRAINS:
         return 1
@@ -185,8 +188,6 @@ def execute(specs, folder, workers=None, scheduler=None, progress=True, rebalanc
     Returns a list of dicts (spec, path, cached, wall_time) in the order of ``specs``.
     ``rebalance=False`` fixes each run's threads when it starts (for comparison).
     """
-    from ngf.io import write_dataset
-
     folder = Path(folder)
     sched = check_scheduler(scheduler)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
@@ -343,8 +344,6 @@ def _watch_parent(parent):
 
 def _worker(spec, checkpoint, path, slot, threads, progress, totals, queue, parent):
     """One run in a worker process: simulate, seal, write atomically, report to ``queue``."""
-    from ngf.io import write_dataset
-
     _watch_parent(parent)
     try:
         ds = simulate(spec, checkpoint, threads=int(threads[slot]),
@@ -369,8 +368,6 @@ def _death_hint(exitcode):
 
     if exitcode != -signal.SIGSEGV:
         return ""
-    from ngf._kernel_cache import cache_dir
-
     return (f": a segmentation fault. If it happens again, the cache of compiled kernels may be "
             f"corrupt (two processes compiling into an empty cache at once can leave it so): remove "
             f"{cache_dir()} and run the same command again (finished runs are kept)")
@@ -382,7 +379,7 @@ def _run_local(specs, todo, workers, folder, finish, bar, cost, rebalance):
 
     import numba
 
-    from ngf.dem.run import AUTO_THREADS_MIN_GRAINS, idle_cores
+    from ngf.dem.run import AUTO_THREADS_MIN_GRAINS, idle_cores     # read when called (module notes)
 
     ctx = mp.get_context("spawn")
     n = len(todo)
@@ -484,8 +481,6 @@ class _Status:
         self.specs = specs
 
     def write(self, running):
-        from ngf.io import write_text
-
         runs = {run_path(self.path.parent, self.specs[i]).name: {
             "pid": int(pid), "threads": int(t), "grain_steps": float(d), "of": float(tot)}
             for i, (pid, t, d, tot) in running.items()}

@@ -25,6 +25,11 @@ from ngf import __version__
 from ngf.campaign.cache import load_verified, run_path
 from ngf.campaign.spec import is_calibration, material_tag
 from ngf.errors import ParameterError
+from ngf.io import jsonable, write_text
+from ngf.measure.blocks import all_blocks, block_start_travel, growth_end_time, window_of
+from ngf.measure.gap import gap_summary
+from ngf.measure.stationarity import steady_summary
+from ngf.prediction import as_json, compare, constants_of_result, load_constants, paper_constants, verdict
 
 FILE = "prediction.json"
 #: significant digits of the arrays kept for the figures (their errors are at the 1 % level)
@@ -43,8 +48,6 @@ def constants_of(campaign, material, result=None):
     """The calibrations a material's prediction runs are predicted with: the campaign's
     ``[prediction].constants`` first (``result``: this campaign's analysis of the material, for
     "campaign"), then the paper's Table 2 row where the first is not it and Table 2 has one."""
-    from ngf.prediction import constants_of_result, load_constants, paper_constants
-
     src = campaign.prediction_settings()["constants"]
     mu = material["mu_surf"]
     if src == "campaign":
@@ -94,9 +97,6 @@ def against_window(ds, constants, settings):
     state shown from the run, not assumed).  One dict per window: ``start`` (wall travel, or
     time in the chute), ``rms_lnI``, ``bias_lnI``, ``rms_lnI_dead``, ``n_points``, ``flow_rate``
     (∫ v dy of a planar-geometry cell; None in the annulus)."""
-    from ngf.measure.blocks import all_blocks, block_start_travel, growth_end_time, window_of
-    from ngf.prediction import compare
-
     allb = all_blocks(ds)
     n = max(2, int(ds.attrs["cell_n_blocks"]) // 2)
     t0 = allb["block_time_end"].values - allb["block_duration"].values
@@ -114,8 +114,6 @@ def against_window(ds, constants, settings):
         p = c["predictions"][0]
         flow = None
         if ds.attrs["cell_kind"] != "annular":
-            from ngf.measure.gap import gap_summary
-
             flow = gap_summary(w)["flow_rate"]
         out.append({"start": float(block_start_travel(w)[0]), "length": n, "rms_lnI": p["rms_lnI"],
                     "bias_lnI": p["bias_lnI"], "rms_lnI_dead": p.get("rms_lnI_dead"), "n_points": p["n_points"],
@@ -128,9 +126,6 @@ def analyse(campaign, folder, results=None):
     """Predict every prediction run of ``campaign`` from its cached runs in ``folder``.
     ``results``: the campaign's calibration results (:func:`ngf.campaign.analysis.analyse`), one
     per material, when it calibrates.  Returns one document per material (module notes)."""
-    from ngf.campaign.analysis import _steady_summary
-    from ngf.prediction import as_json, compare, verdict
-
     settings = campaign.prediction_settings()
     specs = [s for s in campaign.runs() if not is_calibration(s)]
     by_mu = {r["mu_surf"]: r for r in results or []}
@@ -150,7 +145,7 @@ def analyse(campaign, folder, results=None):
                          "file": run_path(folder, s).name, "n_grains": int(a["n_grains"]),
                          "grain_steps": float(a["n_grains"]) * float(a["steps"]),
                          "wall_time_s": float(a.get("wall_time_s", math.nan)),
-                         **_steady_summary(ds), "comparison": as_json(cmp), "verdict": verdict(cmp),
+                         **steady_summary(ds), "comparison": as_json(cmp), "verdict": verdict(cmp),
                          "against_window": against_window(ds, consts, settings), "figure": figure_data(cmp)})
         docs.append({"mu_surf": mat["mu_surf"], "material": dict(mat), "settings": settings,
                      "constants": [c.as_dict() for c in consts], "runs": runs})
@@ -160,8 +155,6 @@ def analyse(campaign, folder, results=None):
 def _key(campaign, constants):
     """What makes a prediction folder current: its runs' names, the prediction settings and the
     constants themselves (a calibration recomputed, or a result folder rewritten, makes it stale)."""
-    from ngf.prediction import jsonable
-
     return jsonable({"runs": sorted(run_path(Path("."), s).name for s in campaign.runs() if not is_calibration(s)),
                      "prediction": campaign.prediction_settings(), "constants": [c.as_dict() for c in constants]})
 
@@ -169,9 +162,6 @@ def _key(campaign, constants):
 def export(campaign, doc, dest, result=None):
     """Write the prediction result folder of the single material of ``campaign`` (``result``: its
     calibration in this campaign, for constants = "campaign"); return it."""
-    from ngf.io import write_text
-    from ngf.prediction import jsonable
-
     if len(campaign.materials) != 1:
         raise ParameterError("export: give the campaign of one material (Campaign.only)")
     sub = Path(dest) / material_tag(doc["mu_surf"])

@@ -60,7 +60,13 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from ngf.errors import ParameterError
+from ngf.calibrate import fit_A  # noqa: F401  (an import check: a campaign that could not be calibrated fails here)
+from ngf.dem import CELLS
+from ngf.dem.cells.annular import TABLE1
+from ngf.dem.cells.protocol import check_start_material, start_path
+from ngf.errors import ParameterError, check_choice, check_number
+from ngf.material import Material
+from ngf.measure.bulk import STRESS
 
 PRESETS = ("quick", "study", "paper")
 #: the shortest inner-wall arc of Table 1's sectors [d] (R = 25 and 50: 2π·25/4 = 39.3)
@@ -107,6 +113,8 @@ CALIBRATION_KEYS = {"I_range": ("floats", [5e-4, 5e-2]), "bc": (str, "dirichlet"
                     "transient_window": (float, 200.0), "batches": (int, 0), "interval": (str, "bootstrap")}
 #: the ways the calibration makes A's interval: calibration.interval -> fit_A's interval_method
 INTERVALS = {"bootstrap": "t", "jackknife": "jackknife"}
+#: calibration.average -> (planar, annular) stress averages (see ngf.measure.bulk)
+AVERAGES = {"area": ("area", "area"), "grains": ("grains", "grains"), "paper": ("grains", "area")}
 #: the keys an [[override]] may change (the selectors mu_surf, cell, R and V pick the runs)
 OVERRIDE_KEYS = {"travel_steady": float, "travel_average": float, "travel_max": float,
                  "n_snapshots": int, "n_blocks": int, "dt_fraction": float, "mu_w": float, "weight": float}
@@ -352,11 +360,6 @@ class Campaign:
 
     def validate(self):
         """Build every object once, so range errors surface before anything runs."""
-        from ngf.calibrate import fit_A  # noqa: F401  (import check only)
-        from ngf.dem import CELLS
-        from ngf.errors import check_choice, check_number
-        from ngf.material import Material
-
         check_choice("campaign.integrator", self.campaign["integrator"], ("verlet", "gear3"))
         check_number("campaign.dt_fraction", self.campaign["dt_fraction"], 0.0, 0.2, lo_open=True)
         tables = [("planar", self.planar)] + [(f"annular[{i}]", a) for i, a in enumerate(self.annular)]
@@ -368,8 +371,6 @@ class Campaign:
         check_number("campaign.seed", self.campaign["seed"], 0, 2**63 - 1, integer=True)
         for m in self.materials:
             Material(**m)
-        from ngf.dem.cells.protocol import check_start_material
-
         mus = [m["mu_surf"] for m in self.materials]
         for i, o in enumerate(self.overrides):
             if o["mu_surf"] not in mus:
@@ -421,9 +422,6 @@ class Campaign:
         if len(self.calibration["I_range"]) != 2 or not (0 < lo < hi):
             raise ParameterError(f"calibration.I_range = {self.calibration['I_range']!r}: expected [low, high] with 0 < low < high")
         check_choice("calibration.bc", self.calibration["bc"], ("dirichlet", "neumann"))
-        from ngf.campaign.analysis import AVERAGES
-        from ngf.measure.bulk import STRESS
-
         check_choice("calibration.stress", self.calibration["stress"], STRESS)
         check_choice("calibration.average", self.calibration["average"], tuple(AVERAGES))
         check_number("calibration.n_boot", self.calibration["n_boot"], 0, 100000, integer=True)
@@ -451,8 +449,6 @@ class Campaign:
         """Lines to read before trusting the campaign's A (printed by ``ngf reproduce``, and
         in the report): annular sectors narrower than Table 1's, which change the creeping
         zone (SPEC §4: R = 100 in a 1/48 sector gives A = 5 where 1/12 gives 0.89)."""
-        from ngf.dem.cells.annular import TABLE1
-
         out = []
         for a in self.annular:
             R, sector = a["R"], a.get("sector")
@@ -543,8 +539,6 @@ def _with_start(spec):
     start = spec["cell"].get("start", "loose")
     if start != "loose":
         import hashlib
-
-        from ngf.dem.cells.protocol import start_path
 
         spec["start_sha256"] = hashlib.sha256(start_path(start).read_bytes()).hexdigest()
     return spec

@@ -70,12 +70,14 @@ def _pm(d, k, nd=3):
 
 
 def fit_local(args):
-    from ngf.campaign.analysis import _clean, fit_local as fit, planar_point
+    from ngf.calibrate import planar_point
+    from ngf.campaign.analysis import fit_local as fit
+    from ngf.io import jsonable
 
     points = [planar_point(_open(p, "planar")) for p in args.runs]
     _, res = fit(points)
     res["points"] = points
-    res = _clean(res)
+    res = jsonable(res)
     lines = [f"local law μ_loc(I) = μ_0 + b I + (μ_s − μ_0) exp(−I/C) from {res['n_points']} planar runs: "
              + (f"μ_s = {_pm(res, 'mu_s')}, μ_0 = {_pm(res, 'mu0')}, b = {_pm(res, 'b', 2)}, C = {_pm(res, 'C', 4)} "
                 f"({res['status']})" if res.get("mu_s") is not None else f"failed: {res.get('message')}")]
@@ -99,8 +101,8 @@ def _load_local(path):
 
 
 def fit_A(args):
-    from ngf.calibrate import fit_A as fit
-    from ngf.campaign.analysis import _clean, annular_profile
+    from ngf.calibrate import annular_profile, fit_A as fit
+    from ngf.io import jsonable
 
     import numpy as np
 
@@ -130,5 +132,5 @@ def fit_A(args):
     lines = [verdict["summary"]]
     for p in out["per_geometry"]:
         lines.append(f"  R = {p['R']:g}: {p['n_points']} points, rms ln I {p['rms']:.2f}, mean {p['bias']:+.2f}")
-    _emit(_clean(out), args, "\n".join(lines))
+    _emit(jsonable(out), args, "\n".join(lines))
     return 0 if res.success and math.isfinite(res.A) else 1

@@ -75,7 +75,7 @@ def _out_folder(path):
 
 
 def reproduce(args):
-    from ngf.campaign import reproduce as run
+    from ngf.report.study import reproduce as run
 
     camp = _campaign(args)
     _configure_figures(args)
@@ -117,9 +117,8 @@ def _print_report(args, where, results, table=False, predictions=False):
 
 def report(args):
     from ngf.campaign import Campaign
-    from ngf.campaign import report as build
-
     from ngf.report.results import FILE
+    from ngf.report.study import report as build
 
     _configure_figures(args)
     folder = Path(args.folder)

@@ -16,7 +16,7 @@ from ngf.errors import ParameterError, check_number
 from ngf.continuum.fluidity import NGFSolution, check_common, check_rheology, solve_on_grid
 
 __all__ = ["solve_annular", "solve_annular_profile", "solve_annular_velocity", "default_points",
-           "source_width", "H_OVER_XI", "H_OVER_W", "H_MAX", "N_MAX"]
+           "annulus_scales", "source_width", "H_OVER_XI", "H_OVER_W", "H_MAX", "N_MAX"]
 
 #: default grid spacing as a fraction of the smallest cooperativity length
 H_OVER_XI = 0.015
@@ -59,8 +59,10 @@ def default_points(L, A, d, dmu_max, w_src=None, *, h_over_xi=H_OVER_XI, h_over_
     return max(n, 3), True
 
 
-def _annulus_scales(R, Ro, mu_wall, mu_s):
-    """(largest |mu - mu_s|, width of the layer with mu > mu_s) for mu = mu_wall (R/r)^2."""
+def annulus_scales(R, Ro, mu_wall, mu_s):
+    """(largest |mu - mu_s|, width of the layer with mu > mu_s) for mu = mu_wall (R/r)^2: with
+    :func:`default_points`, the grid :func:`solve_annular` takes by default (and
+    :func:`ngf.calibrate.fit_A` for its curves)."""
     dmu_max = max(abs(mu_wall - mu_s), abs(mu_s - mu_wall * (R / Ro) ** 2))
     if mu_wall <= mu_s:
         w = 0.0
@@ -151,7 +153,7 @@ def _solve(R, Ro, mu_wall, rheology, A, bc, d, P, m, n):
     mu_s = rheology.mu_s
     hint = 0
     if n is None:
-        dmu_max, w = _annulus_scales(R, Ro, mu_wall, mu_s)
+        dmu_max, w = annulus_scales(R, Ro, mu_wall, mu_s)
         n, ok = default_points(Ro - R, A, d, dmu_max, w)
         hint = 0 if ok else 1
     r = np.linspace(R, Ro, n)
@@ -323,7 +325,7 @@ def solve_annular_velocity(R, Ro, V, rheology, A, bc="dirichlet", d=1.0, P=1.0, 
 
 
 def _solve_grid_n(R, Ro, mu_wall, mu_s, A, d):
-    return default_points(Ro - R, A, d, *_annulus_scales(R, Ro, mu_wall, mu_s))[0]
+    return default_points(Ro - R, A, d, *annulus_scales(R, Ro, mu_wall, mu_s))[0]
 
 
 def _failed(sol, message, V, nfev):

@@ -25,6 +25,7 @@ from pathlib import Path
 
 from ngf import __version__
 from ngf.errors import ParameterError
+from ngf.io import atomic_path
 
 MAGIC = b"NGFCKPT1"
 
@@ -37,8 +38,6 @@ def inputs_key(cell, material, seed, integrator, dt_fraction, skin):
 
 
 def save(path, key, state):
-    from ngf.io import atomic_path
-
     path = Path(path)
     payload = pickle.dumps({"key": key, **state}, protocol=pickle.HIGHEST_PROTOCOL)
     blob = MAGIC + hashlib.sha256(payload).digest() + payload

@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+from ngf.errors import ParameterError
 from ngf.periodic import GEOM_PLANAR, P_L
 
 MAX_OVERLAP = 0.05
@@ -37,8 +38,6 @@ class NumericalError(RuntimeError):
 
 def check_time_step(sim):
     """Refuse a time step too large for the stiffness (a ParameterError: it is bad input)."""
-    from ngf.errors import ParameterError
-
     st = sim.st
     flow = st.body == 0
     m = st.mass[flow]

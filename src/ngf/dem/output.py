@@ -30,6 +30,8 @@ from ngf.dem.contact import P_GX, P_GY
 from ngf.dem.walls import W_ANGLE, W_RO, W_RO_RATE, W_TOP_VY, W_TOP_X, W_TOP_Y
 from ngf.measure import cg
 from ngf.measure.profiles import grain_stress, kinetic_stress
+from ngf.measure.summaries import add_summaries
+from ngf.metadata import annotate
 
 
 KINETIC = "kinetic (streaming) stress {} about the block's mean flow (compression > 0)"
@@ -375,11 +377,7 @@ class RunRecorder:
         attrs["transient_tests"] = json.dumps(self.decisions)
         ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
         if summaries and window and len(window) == cell.n_blocks:
-            from ngf.measure.summaries import add_summaries
-
             add_summaries(ds)
-        from ngf.metadata import annotate
-
         return annotate(ds)
 
 
@@ -413,6 +411,4 @@ def state_file(ds):
     out.attrs = {k: v for k, v in ds.attrs.items() if k not in ("stationarity", "transient_tests", "data_sha256")}
     out.attrs["state_of_run"] = str(ds.attrs.get("run_hash", ""))
     out.attrs["state_travel"] = float(ds.attrs.get("steps", 0)) * float(ds.attrs.get("dt", 0.0)) * float(ds.attrs.get("cell_V", 0.0))
-    from ngf.metadata import annotate
-
     return annotate(out)

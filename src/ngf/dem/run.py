@@ -33,11 +33,18 @@ import time
 
 import numpy as np
 
-from ngf.dem.contact import LAYOUT, P_GX, P_GY, pack_params
+from ngf.dem import checkpoint as ck
+from ngf.dem.blocks import block_forces, block_forces_threaded
+from ngf.dem.contact import LAYOUT, P_GX, P_GY, from_layout1, pack_params
+from ngf.dem.health import check as check_health, check_time_step
 from ngf.dem.integrators import ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance
-from ngf.dem.neighbors import NeighborList, spatial_keys, spatial_keys_threaded
+from ngf.dem.neighbors import NeighborList, pair_rows, spatial_keys, spatial_keys_threaded
+from ngf.dem.output import RunRecorder
+from ngf.dem.pairs import list_forces
+from ngf.dem.walls import wall_loads
 from ngf.dem.workshare import counters
 from ngf.errors import ParameterError, check_choice, check_number
+from ngf.measure import stationarity as measure_stationarity   # called through the module: a patch of it reaches the run
 
 DEFAULT_SKIN = 0.3
 GROW_STAGES = 50
@@ -176,8 +183,6 @@ class Simulation:
         self.acc = np.zeros(N_ACC)
         self.step = 0
         self._resume = False
-        from ngf.dem.health import check_time_step
-
         check_time_step(self)
         self.rebuild()
         self._prime_forces()
@@ -186,16 +191,12 @@ class Simulation:
         """Unpickling (checkpoints): also a Simulation pickled before the compact kernel."""
         self.__dict__.update(state)
         if "p_layout" not in state:     # pickled before the parameter array had named blocks
-            from ngf.dem.contact import LAYOUT, from_layout1
-
             self.p = from_layout1(self.p)
             self.p_layout = LAYOUT
         nl = self.nl
         if "compact" not in state:
             self.compact = self.st.n_flow >= COMPACT_MIN_GRAINS
         if not hasattr(nl, "row"):
-            from ngf.dem.neighbors import pair_rows
-
             nl.row = np.zeros(nl.nbr.shape[0], np.int64)
             pair_rows(nl.start, nl.row)
             nl.tl = np.zeros(nl.nbr.shape[0], np.int64)
@@ -224,9 +225,6 @@ class Simulation:
 
     def _prime_forces(self):
         """Forces (and accelerations) of the initial state, without moving."""
-        from ngf.dem.pairs import list_forces
-        from ngf.dem.walls import wall_loads
-
         st, nl = self.st, self.nl
         hist = nl.hist.copy()  # the priming evaluation must not advance the history
         list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum,
@@ -239,8 +237,6 @@ class Simulation:
 
     def compute_forces(self):
         """One force evaluation at the current state, as a step does it (updates history)."""
-        from ngf.dem.blocks import block_forces, block_forces_threaded
-
         st, nl = self.st, self.nl
         args = (st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,
                 nl.hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, self.p, nl.bs, nl.cstart, nl.colpos,
@@ -417,8 +413,6 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFA
         cuts it back to that length, so that no frame is missing or repeated.  Reading the
         state changes nothing in the run.
     """
-    from ngf.dem import checkpoint as ck
-
     loop = _Loop(cell, material, seed, integrator, dt_fraction, skin, threads, sim, checkpoint,
                  checkpoint_every, resume, control, dump)
     loop.open_bar(progress)
@@ -443,9 +437,6 @@ class _Loop:
 
     def __init__(self, cell, material, seed, integrator, dt_fraction, skin, threads, sim,
                  checkpoint, checkpoint_every, resume, control, dump):
-        from ngf.dem import checkpoint as ck
-        from ngf.dem.output import RunRecorder
-
         self.cell, self.control, self.dump = cell, control, dump
         self.checkpoint, self.checkpoint_every = checkpoint, checkpoint_every
         self.key = None
@@ -528,8 +519,6 @@ class _Loop:
         """One record step: the campaign's threads and progress, the numerical health (a
         broken run stops before it records anything), the record, the dump frame, sampling
         (start or snapshot), the end of the window, the checkpoint."""
-        from ngf.dem.health import check as check_health
-
         sim, sch = self.sim, self.sch
         if self.control is not None:
             sim.set_threads(self.control.threads())
@@ -557,8 +546,6 @@ class _Loop:
 
     def save_if_due(self):
         """A checkpoint every ``checkpoint_every`` seconds, and on SIGINT/SIGTERM (then stop)."""
-        from ngf.dem import checkpoint as ck
-
         now = time.perf_counter()
         req = self.stop_req.requested
         if req or now - self.last_ck >= self.checkpoint_every:
@@ -589,9 +576,7 @@ def _extend(rec, cell, sch, stop):
     """
     if cell.steady != "test" or stop >= sch["n_max"]:
         return stop
-    from ngf.measure.stationarity import stationarity
-
-    verdict = stationarity(rec.dataset(summaries=False))
+    verdict = measure_stationarity.stationarity(rec.dataset(summaries=False))
     if verdict["steady"]:
         return stop
     rec.decisions.append({"step": int(stop), "travel": stop * rec.sim.dt * cell.V,

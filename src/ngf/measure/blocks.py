@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ngf.errors import ParameterError
+
 PREFIX = "transient_"
 
 
@@ -45,8 +47,6 @@ def window_of(ds, first, n=None):
     stationarity test included, takes it like a run file."""
     import xarray as xr
 
-    from ngf.errors import ParameterError
-
     allb = all_blocks(ds)
     nb = allb.sizes["block"]
     n = int(ds.attrs["cell_n_blocks"]) if n is None else int(n)
@@ -72,8 +72,6 @@ def rebin(ds, k):
     add up, end times are the last block's.  For error bars from batches long enough to be
     independent where the blocks are not."""
     import xarray as xr
-
-    from ngf.errors import ParameterError
 
     nb = ds.sizes["block"]
     if not (1 <= k <= nb):

@@ -25,9 +25,16 @@ from __future__ import annotations
 import numpy as np
 
 from ngf.errors import ParameterError, check_choice
+from ngf.metadata import CONVENTIONS, FIELDS, UNITS_SYSTEM
 
 STRESS = ("contact", "total")
 AVERAGE = ("area", "grains")
+#: the velocity profiles: the time mean from the grains' displacements, or the snapshot means
+#: (the ``flow`` of the bulk, the radial and the gap profiles)
+FLOWS = ("disp", "snapshots")
+#: the noise floor of I in standard errors of the shear rate (the bulk's, and the radial and gap
+#: profiles' through ngf.measure.windows, which imports it from here)
+Z_FLOOR = 2.0
 
 
 def _bulk_mask(y, lo, hi):
@@ -127,8 +134,6 @@ def planar_bulk(ds, exclude=None, stress="contact", average="area", flow="disp",
     :mod:`ngf.measure.radial`).  ``as_dataset=True``: the same as an ``xarray.Dataset`` (the
     window values as scalars, the per-block values on ``block``) with units.
     """
-    from ngf.measure.radial import FLOWS, Z_FLOOR
-
     if as_dataset:
         return _bulk_dataset(planar_bulk(ds, exclude, stress, average, flow))
     if exclude is None:
@@ -173,8 +178,6 @@ def planar_bulk(ds, exclude=None, stress="contact", average="area", flow="disp",
 def _bulk_dataset(b):
     """:func:`planar_bulk`'s dict as a Dataset with units (see ngf.metadata)."""
     import xarray as xr
-
-    from ngf.metadata import CONVENTIONS, FIELDS, UNITS_SYSTEM
 
     def meta(k, what):
         base = k[:-4] if k.endswith("_err") else k

@@ -20,12 +20,11 @@ from __future__ import annotations
 import numpy as np
 
 from ngf.errors import ParameterError, check_choice
-from ngf.measure.bulk import AVERAGE, mean_err, stress_fields
+from ngf.measure.bulk import AVERAGE, FLOWS, mean_err, stress_fields
 from ngf.measure.profiles import moving_average
 from ngf.measure.windows import window_profiles
+from ngf.metadata import to_dataset
 from ngf.periodic import PLANAR_KINDS
-
-FLOWS = ("disp", "snapshots")
 
 
 def _check_kind(ds):
@@ -57,8 +56,6 @@ def gap_profiles(ds, smooth=1.0, stress="contact", average="area", flow="disp", 
     ``as_dataset=True``: the same as an ``xarray.Dataset`` on ``y`` with units.
     """
     if as_dataset:
-        from ngf.metadata import to_dataset
-
         return to_dataset(gap_profiles(ds, smooth, stress, average, flow, n_boot, seed), "y")
     _check_kind(ds)
     check_choice("average", average, AVERAGE)

@@ -42,11 +42,10 @@ from __future__ import annotations
 import numpy as np
 
 from ngf.errors import check_choice
-from ngf.measure.bulk import AVERAGE, mean_err, stress_fields
+from ngf.measure.bulk import AVERAGE, FLOWS, Z_FLOOR, mean_err, stress_fields  # noqa: F401  (public here too)
 from ngf.measure.profiles import moving_average
-from ngf.measure.windows import Z_FLOOR, window_profiles  # noqa: F401  (Z_FLOOR: public here too)
-
-FLOWS = ("disp", "snapshots")
+from ngf.measure.windows import window_profiles
+from ngf.metadata import to_dataset
 
 
 def shear_rate_polar(r, v, axis=-1):
@@ -100,8 +99,6 @@ def radial_profiles(ds, smooth=None, stress="contact", average="area", flow="dis
     ``block``, bootstrap replicates on ``boot``) with units (:func:`ngf.metadata.to_dataset`).
     """
     if as_dataset:
-        from ngf.metadata import to_dataset
-
         return to_dataset(radial_profiles(ds, smooth, stress, average, flow, n_boot, seed), "r")
     check_choice("average", average, AVERAGE)
     vname = velocity_name(ds, flow)

@@ -57,6 +57,11 @@ import math
 
 import numpy as np
 
+from ngf.measure.blocks import all_blocks, growth_end_time
+from ngf.measure.bulk import planar_bulk
+from ngf.measure.gap import gap_profiles
+from ngf.measure.profiles import moving_average
+from ngf.measure.radial import radial_profiles, velocity_name
 from ngf.periodic import PLANAR_KINDS
 
 ALPHA = 0.05
@@ -163,8 +168,6 @@ TOLERANCE = {"S_w": 0.02, "phi_cell": 0.002, "creep": 0.25,
 
 def stationarity(ds, alpha=ALPHA, tolerance=None):
     """The stationarity test of a run's window (see the module notes); a JSON-ready dict."""
-    from ngf.measure.blocks import all_blocks, growth_end_time
-
     tol = dict(TOLERANCE)
     tol.update(tolerance or {})
     n = int(ds.attrs["cell_n_blocks"])
@@ -187,8 +190,6 @@ def stationarity(ds, alpha=ALPHA, tolerance=None):
 
 
 def _annular_series(ds, allb, tol):
-    from ngf.measure.radial import radial_profiles, velocity_name
-
     R = float(ds.attrs["cell_R"])
     theta = float(ds.attrs["cell_theta"])
     ro = allb["block_Ro"].values
@@ -206,8 +207,6 @@ def _creep_series(series, tols, tol, win, grid, coord, v, width, bands=CREEP_BAN
     block over the points where the window's profile ``win`` (on ``win[coord]``) has its I in
     the band, above the noise floor; ``v`` the per-block velocity on the run's ``grid``,
     smoothed over ``width`` as the profiles are."""
-    from ngf.measure.profiles import moving_average
-
     first = int(np.searchsorted(grid, win[coord][0] - 1e-9))     # the window's points on the grid
     if width > 0:
         v = moving_average(v, grid[1] - grid[0], width, axis=-1)
@@ -227,8 +226,6 @@ def _creep_series(series, tols, tol, win, grid, coord, v, width, bands=CREEP_BAN
 def _gap_series(ds, allb, tol):
     """The gravity cells: the top wall's stress ratio and height, the chute's walls' load along
     the body force over the weight and its flow rate, and the creep flux (as the annulus's)."""
-    from ngf.measure.gap import gap_profiles
-
     fx, fy = allb["block_wall_shear_force"].values, allb["block_wall_normal_force"].values
     with np.errstate(invalid="ignore", divide="ignore"):
         series = {"wall_mu": np.abs(fx) / fy}
@@ -256,8 +253,6 @@ def _gap_series(ds, allb, tol):
 
 
 def _planar_series(allb, tol):
-    from ngf.measure.bulk import planar_bulk
-
     fx, fy = allb["block_wall_shear_force"].values, allb["block_wall_normal_force"].values
     blocks = planar_bulk(allb)["blocks"]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -298,3 +293,18 @@ def wall_pressure(ds):
     off = abs(P - Pw)
     settled = bool(math.isfinite(P) and (off <= WALL_TOLERANCE * Pw or (math.isfinite(err) and off <= WALL_ERRORS * err)))
     return {"P_wall": P, "P_wall_err": err, "P_w": Pw, "settled": settled}
+
+
+def steady_summary(ds):
+    """What a run's calibration point or profile says of its window: the stationarity test
+    computed from the run's blocks (:func:`stationarity`: ``steady``, the ``drifting``
+    quantities, the ``method``; so every run is judged by the same, current test, not the copy
+    in the file's attributes), the pressure on its wall (:func:`wall_pressure`: ``P_wall``,
+    ``P_wall_err``, ``walls_settled``), and the window's start and the transient's extensions
+    (attributes ``window_start_travel``, ``transient_extensions``)."""
+    t = stationarity(ds)
+    w = wall_pressure(ds)
+    return {"steady": bool(t["steady"]), "drifting": list(t["failed"]), "method": t["method"],
+            "P_wall": w["P_wall"], "P_wall_err": w["P_wall_err"], "walls_settled": w["settled"],
+            "window_start_travel": float(ds.attrs.get("window_start_travel", float("nan"))),
+            "transient_extensions": int(ds.attrs.get("transient_extensions", 0))}

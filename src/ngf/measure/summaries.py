@@ -6,34 +6,31 @@ same on a file read back.
 """
 from __future__ import annotations
 
+import json
+
 import numpy as np
+
+from ngf.measure.bulk import planar_bulk
+from ngf.measure.gap import gap_summary
+from ngf.measure.radial import annular_summary
+from ngf.measure import stationarity as measure_stationarity   # called through the module: a patch of it reaches here
 
 
 def add_summaries(ds):
     """The summary scalars of a run file (its cell's bulk or wall values, with block errors)
     and the stationarity test of its window (attribute ``stationarity``, JSON; ``steady``)."""
-    import json
-
-    from ngf.measure.stationarity import stationarity
-
-    test = stationarity(ds)
+    test = measure_stationarity.stationarity(ds)
     ds.attrs["stationarity"] = json.dumps(test, allow_nan=True)
     ds["steady"] = ((), np.int8(test["steady"]), {"long_name": "1: the window passed the stationarity test "
                                                   "(ngf.measure.stationarity), 0: a monitored quantity drifts"})
     if ds.attrs["cell_kind"] == "annular":
-        from ngf.measure.radial import annular_summary
-
         for k, v in annular_summary(ds).items():
             ds[k] = ((), v)
         return
     if ds.attrs["cell_kind"] in ("gravity-shear", "chute"):
-        from ngf.measure.gap import gap_summary
-
         for k, v in gap_summary(ds).items():
             ds[k] = ((), v)
         return
-    from ngf.measure.bulk import planar_bulk
-
     bulk = planar_bulk(ds)
     for k in ("mu", "I", "P", "tau", "gamma_dot", "phi"):
         ds[f"bulk_{k}"] = ((), bulk[k])

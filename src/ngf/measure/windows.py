@@ -12,10 +12,7 @@ import warnings
 
 import numpy as np
 
-from ngf.measure.bulk import jackknife
-
-#: the noise floor of I in standard errors of the shear rate
-Z_FLOOR = 2.0
+from ngf.measure.bulk import Z_FLOOR, jackknife  # noqa: F401  (Z_FLOOR: public here too)
 
 
 def per_grain_area(fields, stress_keys):

@@ -8,8 +8,9 @@ from pathlib import Path
 
 from ngf import __version__
 from ngf.io import write_text
+from ngf.measure.stationarity import WALL_ERRORS, WALL_TOLERANCE
 from ngf.report import figures
-from ngf.report.tables import extra_tables, table2_rows, to_csv, to_markdown
+from ngf.report.tables import extra_tables, pm, table2_rows, to_csv, to_markdown
 
 
 def _tag(mu_surf):
@@ -116,8 +117,6 @@ def verdict_lines(meta, results):
 
 def wall_words(P, err, Pw=1.0):
     """The warning for a wall that has not settled (ngf.measure.stationarity.wall_pressure)."""
-    from ngf.measure.stationarity import WALL_ERRORS, WALL_TOLERANCE
-
     return (f"the walls have not settled: the pressure on the pressure-controlled wall over the window is "
             f"{P:.3g} ± {err:.2g} against the imposed {Pw:g} (settled: within {100 * WALL_TOLERANCE:.0f} % of it "
             f"or {WALL_ERRORS:g} standard errors); the window's stresses are not those of the imposed pressure")
@@ -156,8 +155,6 @@ def _table(head, rows):
 
 
 def _pm(v, e, nd=4):
-    from ngf.report.tables import pm
-
     return _num(v, nd) if e is None else pm(v, e)
 
 

@@ -9,6 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ngf.campaign.analysis import local_law
+from ngf.continuum import solve_annular
+from ngf.errors import ParameterError, check_number
+from ngf.io import atomic_path
+from ngf.published import local_rheology, table2
+
 #: formats every figure is written in (png always: the HTML report embeds it)
 FORMATS = ("png",)
 #: resolution of the raster formats
@@ -20,8 +26,6 @@ SPEED = r"[$d\sqrt{P_w/m}$]"
 def configure(formats=None, dpi=None):
     """Set the figure formats (a comma-separated string or a sequence of png, pdf, svg) and
     the dpi; ParameterError naming the value otherwise."""
-    from ngf.errors import ParameterError, check_number
-
     global FORMATS, DPI
     if formats is not None:
         fs = [f.strip().lower() for f in (formats.split(",") if isinstance(formats, str) else formats) if f.strip()]
@@ -48,8 +52,6 @@ def _save(fig, path, dpi=None):
     default DPI)."""
     from pathlib import Path
 
-    from ngf.io import atomic_path
-
     path = Path(path)
     for fmt in FORMATS:
         target = path.with_suffix("." + fmt)
@@ -60,9 +62,6 @@ def _save(fig, path, dpi=None):
 
 def _ngf(prof, loc, A):
     """The NGF solution of one annulus with the calibrated A, or None if it cannot be drawn."""
-    from ngf.continuum import solve_annular
-    from ngf.errors import ParameterError
-
     if loc is None or not A or not (prof["mu_wall"] > 0) or not np.isfinite(prof["Ro"]):
         return None
     try:
@@ -74,9 +73,6 @@ def _ngf(prof, loc, A):
 
 def planar_mu_I(results, path):
     """Figs. 3/4: planar μ–I points with the Eq. 5 fit, linear and semilog axes."""
-    from ngf.campaign.analysis import local_law
-    from ngf.published import local_rheology
-
     plt = _plt()
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
     for k, res in enumerate(results):
@@ -118,8 +114,6 @@ def ngf_vs_dem(res, data, path, I_range=(5e-4, 5e-2)):
     creep there is not resolved) are open; the calibration window of I is shaded.  ``data``:
     :func:`ngf.report.results.as_arrays` of the material's figure data.
     """
-    from ngf.campaign.analysis import local_law
-
     plt = _plt()
     fig, (ax, axr) = plt.subplots(2, 1, figsize=(6.4, 7.0), gridspec_kw={"height_ratios": [3, 1.4]})
     Ig = np.logspace(-6, 0, 300)
@@ -172,8 +166,6 @@ def ngf_vs_dem(res, data, path, I_range=(5e-4, 5e-2)):
 
 def summary_vs_mu_surf(results, path):
     """Fig. 6: A and μ_s against μ_surf with error bars, beside the paper's."""
-    from ngf.published import table2
-
     plt = _plt()
     fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
     paper = table2()
@@ -204,8 +196,6 @@ def summary_vs_mu_surf(results, path):
 def velocity_profiles(res, data, path):
     """Velocity profiles: planar v_x(y)/V and annular v_θ(r) (DEM and NGF); ``data`` as
     for :func:`ngf_vs_dem`."""
-    from ngf.campaign.analysis import local_law
-
     plt = _plt()
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
     for k, pt in enumerate(data["planar"]):

@@ -22,7 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ngf.campaign.predictions import load
 from ngf.io import write_text
+from ngf.prediction import chute_threshold
+from ngf.report import figures
 
 COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
 #: the resolution of the per-run figures (at most; there are many of them, and they are committed)
@@ -273,8 +276,6 @@ def comparison_figure(fig_data, geometry, title, path=None):
         b = io.BytesIO()
         fig.savefig(b, format="png")
         return b.getvalue()
-    from ngf.report import figures
-
     figures._save(fig, path, dpi=min(figures.DPI, FIG_DPI))
     return path
 
@@ -317,8 +318,6 @@ def rms_figure(docs, path):
     axes[0].set_ylabel("rms of ln I_DEM − ln I_NGF")
     axes[-1].legend(fontsize=7)
     fig.tight_layout()
-    from ngf.report import figures
-
     figures._save(fig, path)
     return path
 
@@ -332,8 +331,6 @@ def threshold_figure(docs, path):
     matplotlib.use("Agg")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-
-    from ngf.prediction import chute_threshold
 
     with_chutes = [d for d in docs if any(r["comparison"].get("threshold") for r in d["runs"])]
     if not with_chutes:
@@ -364,8 +361,6 @@ def threshold_figure(docs, path):
     axes[0].plot([], [], "x", color="tab:red", label="DEM at rest")
     axes[0].legend(fontsize=6)
     fig.tight_layout()
-    from ngf.report import figures
-
     figures._save(fig, path)
     return path
 
@@ -392,7 +387,5 @@ def write_prediction_report(docs, folder):
 def merged_prediction_report(folder, out=None):
     """The prediction report of every prediction folder under ``folder`` (``*/prediction.json``),
     written into ``out`` (default ``folder``) without a run file; {} if there is none."""
-    from ngf.campaign.predictions import load
-
     docs = [d["prediction"] for d in load(folder)]
     return write_prediction_report(docs, Path(out or folder)) if docs else {}

@@ -26,9 +26,14 @@ from pathlib import Path
 import numpy as np
 
 from ngf import __version__
+from ngf.calibrate import fit_A
+from ngf.campaign import Campaign
+from ngf.campaign.cache import load_verified, run_path
+from ngf.campaign.spec import is_calibration
 from ngf.campaign.spec import material_tag as tag  # noqa: F401  (the folder name of a material)
 from ngf.errors import ParameterError
 from ngf.io import write_text
+from ngf.report.build import write_report
 
 FILE = "result.json"
 #: significant digits of the arrays kept in a result file (their errors are at the 1 % level)
@@ -78,8 +83,6 @@ def refit_A(doc, local, I_range=None, bc=None):
     (:class:`~ngf.rheology.LocalRheology`): the point estimate and the fit's misfit (the
     folder keeps no bootstrap replicates, so no interval: use the folder's own interval as
     the error).  Returns a :class:`ngf.calibrate.CalibrationResult`."""
-    from ngf.calibrate import fit_A
-
     cal = doc["campaign"]["calibration"]
     profs = as_arrays({"p": doc["figure_data"]["profiles"]})["p"]
     return fit_A(local, profs, I_range=tuple(I_range or cal["I_range"]), bc=bc or cal["bc"],
@@ -95,10 +98,6 @@ def as_arrays(data):
 
 def run_records(campaign, folder):
     """Each run of the (one-material) campaign: file, kind, cell, grains, cost, transient."""
-    from ngf.campaign.cache import load_verified, run_path
-
-    from ngf.campaign.spec import is_calibration
-
     out = []
     for s in (s for s in campaign.runs() if is_calibration(s)):
         ds = load_verified(run_path(folder, s), s)
@@ -119,9 +118,6 @@ def run_records(campaign, folder):
 def _spec_key(campaign):
     """What makes a result folder current: its runs' names (their hashes cover every input and
     the engine revision) and the calibration settings."""
-    from ngf.campaign.cache import run_path
-    from ngf.campaign.spec import is_calibration
-
     return {"runs": sorted(run_path(Path("."), s).name for s in campaign.runs() if is_calibration(s)),
             "calibration": campaign.calibration}
 
@@ -179,15 +175,11 @@ def merged_report(folder, out=None):
     """Rebuild table2.csv/.md, results.json, the figures and report.html of every result
     folder under ``folder`` (into ``out``, default ``folder``) without a run file; returns the
     written paths."""
-    from ngf.report.build import write_report
-
     docs = load(folder)
     results = [d["result"] for d in docs]
     data = [as_arrays(d["figure_data"]) for d in docs]
     cals = {json.dumps(d["campaign"]["calibration"], sort_keys=True) for d in docs}
     cal = docs[0]["campaign"]["calibration"]
-    from ngf.campaign import Campaign
-
     warnings = []
     for d in docs:
         warnings += Campaign.from_dict(d["campaign"]).warnings()

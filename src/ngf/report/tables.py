@@ -5,6 +5,10 @@ import csv
 import io
 import math
 
+import numpy as np
+
+from ngf.rheology import LocalRheology
+
 PARAMS = ("A", "mu_s", "mu0", "b", "C")
 #: agreement with the paper's Table 2: |ours − paper| at most this (A also agrees when the
 #: paper's value lies inside our interval)
@@ -16,10 +20,6 @@ WINDOW = (5e-4, 5e-2)
 def law_gap(local, paper, window=WINDOW, n=200):
     """max |μ_loc,ours(I) − μ_loc,paper(I)| over ``window`` (log-spaced), or None: the laws
     compared as curves, which stays meaningful where the fit's parameters are not determined."""
-    import numpy as np
-
-    from ngf.rheology import LocalRheology
-
     try:
         ours = LocalRheology(*(local[k] for k in ("mu_s", "mu0", "b", "C")))
         theirs = LocalRheology(*(paper[k] for k in ("mu_s", "mu0", "b", "C")))

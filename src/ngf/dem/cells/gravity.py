@@ -40,6 +40,7 @@ import numpy as np
 
 from ngf.dem.cells.planar import WALL_RADIUS, PlanarCell, PlanarWalls, check_walls
 from ngf.dem.cells.protocol import check_protocol
+from ngf.dem.health import NumericalError
 from ngf.errors import check_number
 
 
@@ -181,8 +182,6 @@ class ChuteCell(PlanarWalls):
         of the period in ``dt_snap`` (the displacement flow would fold it back)."""
         vmax = float(np.max(np.abs(st.vx[:st.n_flow]))) if st.n_flow else 0.0
         if vmax * dt_snap > self.FLOW_LIMIT * self.length:
-            from ngf.dem.health import NumericalError
-
             need = int(math.ceil(vmax * self.travel_average / (self.FLOW_LIMIT * self.length)))
             raise NumericalError(f"the chute flows at up to {vmax:.3g} d per unit time: between two snapshots "
                                  f"({dt_snap:.3g}) a grain moves more than {self.FLOW_LIMIT:g} of the length "

@@ -12,6 +12,7 @@ a window at a time while the window fails the stationarity test of
 """
 from __future__ import annotations
 
+from ngf.dem.state import State
 from ngf.errors import ParameterError, check_choice, check_number
 
 STEADY = ("fixed", "test")
@@ -140,8 +141,6 @@ def warm_state(src):
     """A :class:`~ngf.dem.state.State` of the flowing and wall grains of a loaded start
     (masses m_i = d_i², as :func:`ngf.dem.state.grain_diameters` gives them; full radii)."""
     import numpy as np
-
-    from ngf.dem.state import State
 
     body = src["body"].astype(np.int64)
     order = np.argsort(body, kind="stable")          # flowing, wall 1, wall 2
