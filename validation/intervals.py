@@ -64,23 +64,17 @@ def cmd_run(args):
 
 
 def summary_of_run(ds, I_range):
-    """Per-block arrays of one annular run file (see the module notes)."""
-    from ngf.measure import radial_profiles
-    from ngf.measure.radial import shear_rate_signed
+    """Per-block arrays of one annular run file (see the module notes): the ``batches`` of its
+    calibration profile (:func:`ngf.calibrate.annular_profile`, every block its own batch) at
+    the points whose window I lies within MARGIN of the calibration range."""
+    from ngf.calibrate import annular_profile
 
-    pr = radial_profiles(ds)
-    r = pr["r"]
-    s = shear_rate_signed(r, pr["v_theta_blocks"])
-    inner = (r > r[0] + 2.0) & (r < r[-1] - 2.0) & np.isfinite(pr["mu"])
+    prof = annular_profile(ds)[0]
     with np.errstate(invalid="ignore"):
-        near = (pr["I"] >= I_range[0] / MARGIN) & (pr["I"] <= I_range[1] * MARGIN)
-    keep = inner & near
-    R = float(ds.attrs["cell_R"])
-    theta = float(ds.attrs["cell_theta"])
-    out = {"r": r[keep], "s": s[:, keep], "sigma_rt": pr["sigma_rt_blocks"][:, keep],
-           "P": pr["P_blocks"][:, keep],
-           "S_w": np.abs(ds["block_torque"].values) / (R * R * theta),
-           "Ro": ds["block_Ro"].values, "travel_end": ds["block_travel_end"].values}
+        keep = (prof["I"] >= I_range[0] / MARGIN) & (prof["I"] <= I_range[1] * MARGIN)
+    b = prof["batches"]
+    out = {"r": prof["r"][keep], **{k: b[k][:, keep] for k in ("s", "sigma_rt", "P")},
+           "S_w": b["S_w"], "Ro": b["Ro"], "travel_end": ds["block_travel_end"].values}
     return {k: np.asarray(v, np.float32) for k, v in out.items()}
 
 

@@ -67,7 +67,7 @@ from ngf.continuum.fluidity import BCS, check_rheology
 from ngf.measure import planar_bulk, radial_profiles
 from ngf.measure.blocks import rebin
 from ngf.measure.bulk import Z_FLOOR
-from ngf.measure.radial import shear_rate_signed
+from ngf.measure.radial import shear_rate_signed, wall_stress_blocks
 from ngf.measure.stationarity import steady_summary
 
 __all__ = ["fit_A", "CalibrationResult", "objective", "assess", "THRESHOLDS", "profile_of_run", "point_of_run",
@@ -683,10 +683,9 @@ def annular_profile(ds, stress="contact", average="area", n_boot=0, seed=0, batc
             "n_blocks": pr["n_blocks"]}
     if n_boot > 0:
         prof.update(mu_boot=pr["mu_boot"][:, inner], I_boot=pr["I_boot"][:, inner])
-    theta = float(ds.attrs["cell_theta"])
     prof["batches"] = {"s": shear_rate_signed(r, pr["v_theta_blocks"])[:, inner],
                        "sigma_rt": pr["sigma_rt_blocks"][:, inner], "P": pr["P_blocks"][:, inner],
-                       "S_w": np.abs(prof_ds["block_torque"].values) / (R * R * theta),
+                       "S_w": wall_stress_blocks(prof_ds),
                        "Ro": np.asarray(prof_ds["block_Ro"].values, float),
                        "P_w": float(ds.attrs.get("cell_P_w", 1.0))}
     summary = {"R": R, "sector": float(ds.attrs["cell_sector"]), "V": float(ds.attrs["cell_V"]),

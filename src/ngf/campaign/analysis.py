@@ -113,6 +113,12 @@ def interval_method(cal):
     return INTERVALS[cal.get("interval", "bootstrap")]
 
 
+def boot_replicates(cal):
+    """The bootstrap replicates a run's profile needs: the calibration's n_boot, none where the
+    interval is the jackknife (which refits the batches instead)."""
+    return cal["n_boot"] if interval_method(cal) != "jackknife" else 0
+
+
 def local_rheology_of(mu_surf):
     """The paper's Table 2 fit of μ_loc for this μ_surf."""
     return local_rheology(mu_surf)
@@ -154,7 +160,7 @@ def A_against_transient(loc, runs, cal, seed):
         if not wins:
             continue
         seeds = np.random.SeedSequence(seed).spawn(len(wins))
-        profs = [annular_profile(w, cal["stress"], AVERAGES[cal["average"]][1], n_boot=cal["n_boot"], seed=sd)[0]
+        profs = [annular_profile(w, cal["stress"], AVERAGES[cal["average"]][1], n_boot=boot_replicates(cal), seed=sd)[0]
                  for w, sd in zip(wins, seeds)]
         try:
             res = fit_A(loc, profs, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
@@ -199,7 +205,7 @@ def analyse(campaign, folder):
             if s["kind"] == "planar":
                 planar.append((planar_point(ds, cal["stress"], avg_planar), ds))
             else:
-                prof, summ, pr = annular_profile(ds, cal["stress"], avg_annular, n_boot=cal["n_boot"],
+                prof, summ, pr = annular_profile(ds, cal["stress"], avg_annular, n_boot=boot_replicates(cal),
                                                  seed=next(seeds), batches=cal["batches"])
                 annular.append((summ, ds))
                 profiles.append(prof)

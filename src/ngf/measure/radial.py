@@ -128,13 +128,17 @@ def radial_profiles(ds, smooth=None, stress="contact", average="area", flow="dis
     return out
 
 
+def wall_stress_blocks(ds):
+    """The inner-wall shear stress of each block, ``S_w = |T| / (R² Θ)``."""
+    R = float(ds.attrs["cell_R"])
+    return np.abs(ds["block_torque"].values) / (R * R * float(ds.attrs["cell_theta"]))
+
+
 def annular_summary(ds):
     """S_w, μ_wall = S_w/P_w, mean outer radius and outer pressure, with block errors."""
-    R = float(ds.attrs["cell_R"])
     theta = float(ds.attrs["cell_theta"])
     Pw = float(ds.attrs.get("cell_P_w", 1.0))
-    sw_blocks = np.abs(ds["block_torque"].values) / (R * R * theta)
-    sw, sw_err = mean_err(sw_blocks)
+    sw, sw_err = mean_err(wall_stress_blocks(ds))
     ro, ro_err = mean_err(ds["block_Ro"].values)
     po_blocks = ds["block_radial_load"].values / (ds["block_Ro"].values * theta)
     po, po_err = mean_err(po_blocks)
