@@ -31,7 +31,9 @@ ROOT = Path(__file__).resolve().parent
 HERE = ROOT / "intervals"
 RUNS = HERE / "runs"
 ROWS = ("musurf0p4", "musurf0")
-#: points kept in a summary: the window's I within this factor of the calibration range
+#: points kept in a summary: the window's I within this factor of the calibration range.
+#: Checked on the 12 runs of seeds 1 and 2 (their run files against their summaries, A of each
+#: annulus alone, 6 batches): the same A to 1.2e-8 relative, the float32 rounding.
 MARGIN = 10.0
 
 
