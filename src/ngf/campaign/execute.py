@@ -280,7 +280,7 @@ class _Bar:
         self.base += actual
         self.total += max(0.0, actual - estimate)
         self.shown = max(self.shown, self.total)
-        self.pos = min(self.base, self.shown)
+        self.pos = min(max(self.pos, self.base), self.shown)   # (the running runs counted, not dropped)
         if self.bar is not None:
             self.bar.set_description(f"campaign {self.n_done}/{self.n_runs} runs")
             self.bar.total = self.shown
