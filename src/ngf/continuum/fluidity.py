@@ -291,20 +291,39 @@ def assemble(x, k, g_loc, geometry="annular", bc="dirichlet", wall_values=None, 
     ``dg/dx`` at ``(x[0], x[-1])``, an entry None meaning the default; defaults
     ``g_loc`` at the wall (or the number ``bc`` gave for it) and 0.
     """
-    kind0, kind1 = wall_conditions(bc)[0]
+    kinds = wall_conditions(bc)[0]
     a, w, h = _conductances(x, geometry)
     wk = w * k
     q = wk * g_loc
+    c = h / 24.0
+    ab, rhs = _interior_rows(a, wk, q, c)
+    _wall_rows(ab, rhs, kinds, a, wk, q, c)
+    _wall_fluxes(rhs, kinds, w, wall_slopes)
+    _eliminate_dirichlet(ab, rhs, kinds, dirichlet_values(bc, g_loc, wall_values))
     n = x.size
+    lo = 1 if kinds[0] == "dirichlet" else 0
+    hi = n - 1 if kinds[1] == "dirichlet" else n
+    return ab[:, lo:hi], rhs[lo:hi]
+
+
+def _interior_rows(a, wk, q, c):
+    """The (5, n) band and the right-hand side with the rows of the interior nodes i = 1..n-2
+    filled (the wall rows are left to :func:`_wall_rows`): face conductances ``a``, reaction
+    coefficients ``wk = w k`` and sources ``q = w k g_loc`` at the nodes, ``c = h/24``."""
+    n = wk.size
     ab = np.zeros((5, n))
     rhs = np.empty(n)
-    c = h / 24.0
-    # interior rows i = 1..n-2
     ab[2, 1:-1] = a[:-1] + a[1:] + 22.0 * c * wk[1:-1]   # M[i, i]
     ab[1, 2:] = -a[1:] + c * wk[2:]                       # M[i, i+1] at column i+1
     ab[3, :-2] = -a[:-1] + c * wk[:-2]                    # M[i, i-1] at column i-1
     rhs[1:-1] = c * (q[:-2] + 22.0 * q[1:-1] + q[2:])
-    slopes = (None, None) if wall_slopes is None else wall_slopes
+    return ab, rhs
+
+
+def _wall_rows(ab, rhs, kinds, a, wk, q, c):
+    """Fill the rows of the Neumann and mirror-plane walls among ``kinds`` (in place)."""
+    kind0, kind1 = kinds
+    # a Neumann wall: the half cell's balance, zero flux through the wall face
     if kind0 == "neumann":
         ab[2, 0] = a[0] + 8.0 * c * wk[0]
         ab[1, 1] = -a[0] + 5.0 * c * wk[1]
@@ -325,24 +344,30 @@ def assemble(x, k, g_loc, geometry="annular", bc="dirichlet", wall_values=None, 
         ab[2, -1] = a[-1] + 11.0 * c * wk[-1]
         ab[3, -2] = -a[-1] + c * wk[-2]
         rhs[-1] = c * (11.0 * q[-1] + q[-2])
-    # a prescribed wall flux w g' enters the half-cell balance
-    if kind0 == "neumann" and slopes[0] is not None:
+
+
+def _wall_fluxes(rhs, kinds, w, wall_slopes):
+    """Add a prescribed wall flux ``w g'`` to the half-cell balance of a Neumann wall (in place)."""
+    slopes = (None, None) if wall_slopes is None else wall_slopes
+    if kinds[0] == "neumann" and slopes[0] is not None:
         rhs[0] -= w[0] * slopes[0]
-    if kind1 == "neumann" and slopes[1] is not None:
+    if kinds[1] == "neumann" and slopes[1] is not None:
         rhs[-1] += w[-1] * slopes[1]
-    # Dirichlet walls: values eliminated
-    g0, g1 = dirichlet_values(bc, g_loc, wall_values)
-    if kind0 == "dirichlet":
+
+
+def _eliminate_dirichlet(ab, rhs, kinds, values):
+    """Move the known values ``(g0, g1)`` of the Dirichlet walls to the right-hand side of the
+    rows that reach them (in place; the walls' own rows are dropped by the caller)."""
+    g0, g1 = values
+    n = rhs.size
+    if kinds[0] == "dirichlet":
         rhs[1] -= ab[3, 0] * g0
-        if kind1 == "neumann" and n == 3:  # the Neumann row at x_end reaches node 0
+        if kinds[1] == "neumann" and n == 3:  # the Neumann row at x_end reaches node 0
             rhs[-1] -= ab[4, 0] * g0
-    if kind1 == "dirichlet":
+    if kinds[1] == "dirichlet":
         rhs[-2] -= ab[1, -1] * g1
-        if kind0 == "neumann" and n == 3:  # the Neumann row at x0 reaches node 2
+        if kinds[0] == "neumann" and n == 3:  # the Neumann row at x0 reaches node 2
             rhs[0] -= ab[0, 2] * g1
-    lo = 1 if kind0 == "dirichlet" else 0
-    hi = n - 1 if kind1 == "dirichlet" else n
-    return ab[:, lo:hi], rhs[lo:hi]
 
 
 def dirichlet_values(bc, g_loc, wall_values=None):
