@@ -2,7 +2,7 @@
 
 Public entry points
 -------------------
-solve_annular(R, Ro, mu_wall, rheology, A, bc, d, P, m, n)
+solve_annular(R, Ro, mu_wall, rheology, A, *, bc, d, P, m, n)
     Axisymmetric NGF in an annulus with mu(r) = mu_wall (R/r)^2.
 solve_annular_profile(r, mu, rheology, A, ...)
     Axisymmetric NGF for any (measured) mu(r) profile.

@@ -93,7 +93,7 @@ def _check_n(n):
     return check_number("n", n, 3, None, integer=True)
 
 
-def solve_annular(R, Ro, mu_wall, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None):
+def solve_annular(R, Ro, mu_wall, rheology, A, *, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None):
     """Solve NGF in an annulus with the torque-balance stress ``mu = mu_wall (R/r)^2``.
 
     Parameters
@@ -146,10 +146,11 @@ def solve_annular(R, Ro, mu_wall, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1
     check_rheology(rheology)
     A, bc, d, P, m = check_common(A, bc, d, P, m)
     n = _check_n(n)
-    return _solve(R, Ro, mu_wall, rheology, A, bc, d, P, m, n)
+    return _solve(R, Ro, mu_wall, rheology, A, bc=bc, d=d, P=P, m=m, n=n)
 
 
-def _solve(R, Ro, mu_wall, rheology, A, bc, d, P, m, n):
+def _solve(R, Ro, mu_wall, rheology, A, *, bc, d, P, m, n):
+    """:func:`solve_annular` on checked inputs (``n`` None: the default grid)."""
     mu_s = rheology.mu_s
     hint = 0
     if n is None:
@@ -163,7 +164,7 @@ def _solve(R, Ro, mu_wall, rheology, A, bc, d, P, m, n):
                          status_hint=hint)
 
 
-def solve_annular_profile(r, mu, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None):
+def solve_annular_profile(r, mu, rheology, A, *, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None):
     """Solve NGF in an annulus for a given (e.g. measured) stress-ratio profile.
 
     ``mu`` (and ``P`` if it is an array) are interpolated linearly from the
@@ -191,6 +192,24 @@ def solve_annular_profile(r, mu, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.
         On the solver grid (``info`` has ``R = r[0]``, ``Ro = r[-1]``,
         ``mu_wall = mu`` interpolated at ``R``).
     """
+    r, mu, P = _check_profile(r, mu, rheology, P)
+    A, bc, d, P, m = check_common(A, bc, d, P, m)
+    n = _check_n(n)
+    hint = 0
+    if n is None:
+        n, ok = default_points(r[-1] - r[0], A, d, float(np.max(np.abs(mu - rheology.mu_s))),
+                               source_width(r, mu, rheology.mu_s))
+        hint = 0 if ok else 1
+    x, mux, Px = _profile_on_grid(r, mu, P, n)
+    info = {"R": float(r[0]), "Ro": float(r[-1]), "mu_wall": float(mux[0]),
+            "h": float((r[-1] - r[0]) / (n - 1))}
+    return solve_on_grid(x, mux, rheology, A, geometry="annular", bc=bc, d=d, P=Px, m=m, info=info,
+                         status_hint=hint)
+
+
+def _check_profile(r, mu, rheology, P):
+    """``r, mu`` (and an array ``P``) of :func:`solve_annular_profile` as float arrays, checked;
+    ParameterError naming the first bad one (``r, mu``, then ``rheology``, then ``P``)."""
     r = np.asarray(r, dtype=float)
     mu = np.asarray(mu, dtype=float)
     if r.ndim != 1 or r.size < 3 or mu.shape != r.shape:
@@ -206,27 +225,22 @@ def solve_annular_profile(r, mu, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.
         P = np.asarray(P, dtype=float)
         if P.shape != r.shape or not np.all(np.isfinite(P)) or np.any(P <= 0):
             raise ParameterError("P: expected a positive finite number or an array like r")
-    A, bc, d, P, m = check_common(A, bc, d, P, m)
-    n = _check_n(n)
-    hint = 0
-    if n is None:
-        n, ok = default_points(r[-1] - r[0], A, d, float(np.max(np.abs(mu - rheology.mu_s))),
-                               source_width(r, mu, rheology.mu_s))
-        hint = 0 if ok else 1
+    return r, mu, P
+
+
+def _profile_on_grid(r, mu, P, n):
+    """``(x, mu, P)`` on the uniform solver grid of ``n`` nodes over ``[r[0], r[-1]]``: ``r``
+    itself if it is that grid, else ``mu`` (and an array ``P``) interpolated linearly."""
     h = np.diff(r)
     if n == r.size and np.allclose(h, h[0], rtol=1e-12, atol=0):
-        x, mux, Px = r, mu, P
-    else:
-        x = np.linspace(r[0], r[-1], n)
-        mux = np.interp(x, r, mu)
-        Px = P if np.ndim(P) == 0 else np.interp(x, r, P)
-    info = {"R": float(r[0]), "Ro": float(r[-1]), "mu_wall": float(mux[0]),
-            "h": float((r[-1] - r[0]) / (n - 1))}
-    return solve_on_grid(x, mux, rheology, A, geometry="annular", bc=bc, d=d, P=Px, m=m, info=info,
-                         status_hint=hint)
+        return r, mu, P
+    x = np.linspace(r[0], r[-1], n)
+    mux = np.interp(x, r, mu)
+    Px = P if np.ndim(P) == 0 else np.interp(x, r, P)
+    return x, mux, Px
 
 
-def solve_annular_velocity(R, Ro, V, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None,
+def solve_annular_velocity(R, Ro, V, rheology, A, *, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None,
                            rtol=1e-10, mu_max=None):
     """Find the inner-wall stress ratio for which the inner wall moves at ``V``.
 
@@ -256,8 +270,6 @@ def solve_annular_velocity(R, Ro, V, rheology, A, bc="dirichlet", d=1.0, P=1.0, 
         ``info["V_target"]``, ``info["nfev"]`` record the search.  Status 2
         (``success`` False) if no bracket or no convergence.
     """
-    from scipy.optimize import brentq
-
     R, Ro = _check_geometry(R, Ro)
     V = check_number("V", V, 0.0, None, lo_open=True)
     check_rheology(rheology)
@@ -266,69 +278,111 @@ def solve_annular_velocity(R, Ro, V, rheology, A, bc="dirichlet", d=1.0, P=1.0, 
     rtol = check_number("rtol", rtol, 1e-15, 1e-2)
     mu_s = rheology.mu_s
     mu_max = mu_s + 100.0 if mu_max is None else check_number("mu_max", mu_max, mu_s, None, lo_open=True)
-    nfev = [0]
+    speed = _WallSpeed(R, Ro, rheology, A, bc=bc, d=d, P=P, m=m)
+    lo, hi, nn, sol, failure = _bracket(speed, V, mu_max, n)
+    if failure is not None:
+        return _relabelled(sol, 2, failure, V, speed.nfev)
+    try:
+        root, res = _find_root(speed, V, lo, hi, nn)
+        if n is None:
+            root, res, nn = _refine_root(speed, V, root, res, hi, nn)
+    except ValueError as exc:  # no sign change (should not happen)
+        return _relabelled(sol, 2, f"root bracket lost: {exc}", V, speed.nfev)
+    sol = speed.solve(root, nn)
+    status, message = sol.status, sol.message
+    if not res.converged or abs(sol.V - V) > rtol * V:
+        status, message = 2, (f"root-find did not reach rtol = {rtol!r}: v(R) = {sol.V!r}, "
+                              f"V = {V!r} ({res.flag})")
+    return _relabelled(sol, status, message, V, speed.nfev)
 
-    def wall_speed(muw, nn):
-        nfev[0] += 1
-        return _solve(R, Ro, muw, rheology, A, bc, d, P, m, nn)
 
+class _WallSpeed:
+    """The annulus of :func:`solve_annular_velocity` solved at a given inner-wall stress ratio on
+    a given grid; ``nfev`` counts the solves."""
+
+    def __init__(self, R, Ro, rheology, A, **options):
+        self.R, self.Ro, self.rheology, self.A = R, Ro, rheology, A
+        self.options = options  # bc, d, P, m, checked
+        self.nfev = 0
+
+    def solve(self, mu_wall, n):
+        """The solution at ``mu_wall`` on ``n`` nodes."""
+        self.nfev += 1
+        return _solve(self.R, self.Ro, mu_wall, self.rheology, self.A, n=n, **self.options)
+
+    def excess(self, mu_wall, n, V):
+        """``v(R) - V`` at ``mu_wall`` on ``n`` nodes: the function whose root is sought."""
+        return self.solve(mu_wall, n).V - V
+
+    def grid_n(self, mu_wall):
+        """The default node count at ``mu_wall``."""
+        return _solve_grid_n(self.R, self.Ro, mu_wall, self.rheology.mu_s, self.A, self.options["d"])
+
+
+def _bracket(speed, V, mu_max, n):
+    """Bracket the root of ``v(R) = V``: the upper end stepped up from ``mu_s`` (the step doubled
+    each time) until ``v(R) >= V``, on ``n`` nodes or (None) the upper end's default grid.
+
+    Returns ``(lo, hi, nn, sol, failure)``: the bracket, its grid, the last solution and None,
+    or the reason (a message) why there is no bracket below ``mu_max``.
+    """
+    mu_s = speed.rheology.mu_s
     lo = mu_s if mu_s > 0 else 1e-12
     step = max(0.05, 0.25 * mu_s)
     hi = lo + step
     while True:
         nn = n
         if nn is None:
-            nn = _solve_grid_n(R, Ro, hi, mu_s, A, d)
-        sol = wall_speed(hi, nn)
+            nn = speed.grid_n(hi)
+        sol = speed.solve(hi, nn)
         if not sol.success:
-            return _failed(sol, f"solve failed at mu_wall = {hi!r}: {sol.message}", V, nfev[0])
+            return lo, hi, nn, sol, f"solve failed at mu_wall = {hi!r}: {sol.message}"
         if sol.V >= V:
-            break
+            return lo, hi, nn, sol, None
         lo = hi
         step *= 2.0
         if hi >= mu_max:
-            return _failed(sol, f"inner-wall speed {sol.V:.6g} < V = {V!r} even at mu_wall = {hi!r}",
-                           V, nfev[0])
+            return lo, hi, nn, sol, f"inner-wall speed {sol.V:.6g} < V = {V!r} even at mu_wall = {hi!r}"
         hi = min(hi + step, mu_max)
 
-    def f(muw, nn):
-        return wall_speed(muw, nn).V - V
 
-    def find(lo, hi, nn):
-        return brentq(f, lo, hi, args=(nn,), xtol=1e-15, rtol=4 * np.finfo(float).eps,
-                      maxiter=200, full_output=True, disp=False)
+def _find_root(speed, V, lo, hi, nn):
+    """Brent's method for ``v(R; mu_wall) = V`` in ``[lo, hi]`` on ``nn`` nodes:
+    ``(root, RootResults)``; ValueError if ``v(R) - V`` does not change sign."""
+    from scipy.optimize import brentq
 
-    try:
-        root, res = find(lo, hi, nn)
-        if n is None:
-            # the layer mu > mu_s is thinner at the root than at the bracket end:
-            # refine the grid if the root needs it, and polish the root on it
-            nn2 = max(nn, _solve_grid_n(R, Ro, root, mu_s, A, d))
-            if nn2 > nn:
-                nn = nn2
-                a, b = root * (1 - 1e-3), min(root * (1 + 1e-3), hi)
-                a = max(a, mu_s)
-                while f(a, nn) > 0 and a > mu_s:
-                    a = max(mu_s, root - 4 * (root - a))
-                while f(b, nn) < 0:
-                    b = b + 4 * (b - root)
-                root, res = find(a, b, nn)
-    except ValueError as exc:  # no sign change (should not happen)
-        return _failed(sol, f"root bracket lost: {exc}", V, nfev[0])
-    sol = wall_speed(root, nn)
-    info = dict(sol.info, V_target=V, nfev=nfev[0])
-    status, message = sol.status, sol.message
-    if not res.converged or abs(sol.V - V) > rtol * V:
-        status, message = 2, (f"root-find did not reach rtol = {rtol!r}: v(R) = {sol.V!r}, "
-                              f"V = {V!r} ({res.flag})")
-    return NGFSolution(status, message, info, **{k: getattr(sol, k) for k in NGFSolution._arrays})
+    return brentq(speed.excess, lo, hi, args=(nn, V), xtol=1e-15, rtol=4 * np.finfo(float).eps,
+                  maxiter=200, full_output=True, disp=False)
+
+
+def _refine_root(speed, V, root, res, hi, nn):
+    """The layer ``mu > mu_s`` is thinner at the root than at the bracket end ``hi``: if the
+    root's default grid is finer than ``nn``, bracket the root again on it and polish it there.
+
+    Returns ``(root, res, nn)``, unchanged if ``nn`` nodes suffice.
+    """
+    mu_s = speed.rheology.mu_s
+    nn2 = max(nn, speed.grid_n(root))
+    if nn2 <= nn:
+        return root, res, nn
+    nn = nn2
+    a, b = root * (1 - 1e-3), min(root * (1 + 1e-3), hi)
+    a = max(a, mu_s)
+    while speed.excess(a, nn, V) > 0 and a > mu_s:
+        a = max(mu_s, root - 4 * (root - a))
+    while speed.excess(b, nn, V) < 0:
+        b = b + 4 * (b - root)
+    root, res = _find_root(speed, V, a, b, nn)
+    return root, res, nn
 
 
 def _solve_grid_n(R, Ro, mu_wall, mu_s, A, d):
+    """The node count of the default grid of :func:`solve_annular` at ``mu_wall``."""
     return default_points(Ro - R, A, d, *annulus_scales(R, Ro, mu_wall, mu_s))[0]
 
 
-def _failed(sol, message, V, nfev):
+def _relabelled(sol, status, message, V, nfev):
+    """``sol`` with ``status`` and ``message``, and the search's ``V_target, nfev`` in its info."""
     info = dict(sol.info, V_target=V, nfev=nfev)
-    return NGFSolution(2, message, info, **{k: getattr(sol, k) for k in NGFSolution._arrays})
+    return NGFSolution(status, message, info, **{k: getattr(sol, k) for k in NGFSolution._arrays})
 
