@@ -18,7 +18,7 @@ from ngf.continuum.fluidity import check_common, check_rheology, solve_on_grid
 __all__ = ["solve_planar"]
 
 
-def solve_planar(H, mu, rheology, A, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None):
+def solve_planar(H, mu, rheology, A, *, bc="dirichlet", d=1.0, P=1.0, m=1.0, n=None):
     """Solve NGF across a planar shear cell of gap ``H``.
 
     Parameters
