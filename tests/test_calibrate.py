@@ -1,10 +1,11 @@
 """Calibration of A: synthetic profiles from the solver with a known A."""
+import json
 import math
 
 import numpy as np
 import pytest
 
-from ngf.calibrate import fit_A
+from ngf.calibrate import FitStatus, fit_A
 from ngf.continuum import solve_annular
 from ngf.errors import ParameterError
 from ngf.rheology import LocalRheology
@@ -234,3 +235,31 @@ def test_supplied_bootstrap_replicates_are_used():
     own = fit_A(LOC, [{k: v for k, v in p.items() if k not in ("mu_boot", "I_boot")} for p in prof],
                 n_boot=30, seed=5)
     assert 0.5 < (hi - lo) / (own.interval[1] - own.interval[0]) < 2.0
+
+
+def test_the_status_is_named_and_written_as_the_number():
+    """FitStatus: the numbers result files have always recorded, in JSON and in the repr."""
+    edge = fit_A(LOC, synth(0.8, sig_I=0.0, sig_mu=0.0)[:1], A_bounds=(1.5, 4.0), n_boot=0, n=601, n_scan=13)
+    none = fit_A(LOC, synth(0.8)[:1], I_range=(10.0, 20.0), n_boot=0)
+    assert edge.status is FitStatus.EDGE and none.status is FitStatus.NO_POINTS
+    assert json.dumps({"status": edge.status}) == '{"status": 2}' and repr(edge).endswith("status=2)")
+    assert [int(s) for s in FitStatus] == [0, 2, 3, 4]
+    assert none.jackknife is None and none.interval_method == "t"
+
+
+def test_a_bootstrap_replicate_is_the_fit_of_the_resampled_blocks():
+    """Replicate b: every profile's blocks drawn with replacement (one stream, profile after
+    profile), averaged and fitted (the replicates' tolerance, 1e-4 in ln A): the same A."""
+    prof = synth(0.8, seed=11)[:2]
+    grid = dict(n=601, n_scan=13)
+    res = fit_A(LOC, prof, n_boot=2, seed=7, **grid)
+    rng = np.random.default_rng(7)
+    by_hand = []
+    for _ in range(2):
+        rep = []
+        for p in prof:
+            k = rng.integers(0, 8, 8)
+            rep.append({**{key: p[key] for key in ("R", "Ro", "mu_wall", "r")},
+                        "mu": p["mu_blocks"][k].mean(axis=0), "I": p["I_blocks"][k].mean(axis=0)})
+        by_hand.append(fit_A(LOC, rep, n_boot=0, xatol=1e-4, **grid).A)
+    assert res.n_boot_failed == 0 and res.bootstrap.tolist() == by_hand

@@ -115,3 +115,10 @@ def test_a_profile_without_batches_or_with_too_few_is_refused():
         fit_A(LOC, [profile(run_blocks(6, 1), 2)], interval_method="jackknife", **GRID)
     with pytest.raises(ParameterError, match="interval_method"):
         fit_A(LOC, [p], interval_method="seeds")
+
+
+def test_a_jackknife_value_is_the_refit_without_that_batch():
+    profs = [profile(run_blocks(4, 3), 4)]
+    res = fit_A(LOC, profs, interval_method="jackknife", **GRID)
+    refit = fit_A(LOC, [profile_of_batches(profs[0], [0, 1, 3])], n_boot=0, **GRID)
+    assert res.n_boot == 4 and res.jackknife[0][2] == refit.A

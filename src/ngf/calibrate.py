@@ -20,7 +20,7 @@ solver nodes.  Points whose ``mu_k`` lies outside the annulus' NGF range
 Minimisation: ``J`` is evaluated on a logarithmic scan of ``A`` over
 ``A_bounds``; the best scan point and its neighbours bracket a bounded Brent
 minimisation in ``ln A`` (:func:`scipy.optimize.minimize_scalar`).  A minimum
-at the edge of the scan is reported (``status = 2``), not extrapolated.
+at the edge of the scan is reported (``status = 2``, :attr:`FitStatus.EDGE`), not extrapolated.
 
 Noise floor: a profile may carry ``I_floor`` (per point, from
 :func:`ngf.measure.radial_profiles`); points with ``I <= I_floor`` are measured no
@@ -56,7 +56,9 @@ stationarity of the run's window (:func:`ngf.measure.stationarity.steady_summary
 """
 from __future__ import annotations
 
+import enum
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -70,8 +72,8 @@ from ngf.measure.bulk import Z_FLOOR
 from ngf.measure.radial import shear_rate_signed, wall_stress_blocks
 from ngf.measure.stationarity import steady_summary
 
-__all__ = ["fit_A", "CalibrationResult", "objective", "assess", "THRESHOLDS", "profile_of_run", "point_of_run",
-           "planar_point", "annular_profile"]
+__all__ = ["fit_A", "CalibrationResult", "FitStatus", "objective", "assess", "THRESHOLDS", "profile_of_run",
+           "point_of_run", "planar_point", "annular_profile"]
 
 #: The thresholds of :func:`assess`, in ln I where they are misfits: ``ln 2`` is a factor 2 in
 #: I (the level at which NGF describes DEM creep in the literature), ``ln 3`` a factor 3.
@@ -93,6 +95,15 @@ INTERVAL_METHODS = ("t", "percentile", "jackknife")
 _LOG_FLOOR = -700.0  # ln of the smallest I considered (NGF I = 0 maps here)
 
 
+class FitStatus(enum.IntEnum):
+    """How a fit of A ended (:attr:`CalibrationResult.status`); the values are the numbers
+    result files record."""
+    CONVERGED = 0       #: the minimiser converged inside A_bounds
+    EDGE = 2            #: the minimum lies at the edge of A_bounds (reported, not extrapolated)
+    NO_POINTS = 3       #: no usable points (or the objective is not finite anywhere on the scan)
+    NOT_CONVERGED = 4   #: the minimiser did not converge
+
+
 class CalibrationResult:
     """Outcome of :func:`fit_A`.
 
@@ -105,8 +116,8 @@ class CalibrationResult:
         ``n_boot = 0`` or no replicate succeeded).
     objective : float
         ``J(A)``, mean squared difference of ``ln I`` at the optimum.
-    status : int
-        0 converged; 2 minimum at the edge of ``A_bounds``; 3 no usable
+    status : FitStatus
+        An int: 0 converged; 2 minimum at the edge of ``A_bounds``; 3 no usable
         points; 4 the minimiser did not converge.
     message : str
         Explanation of ``status`` (and of failed bootstrap replicates).
@@ -128,7 +139,13 @@ class CalibrationResult:
         The coarse scan.
     bootstrap : ndarray
         ``A`` of each successful bootstrap replicate.
+    n_boot : int
+        Bootstrap replicates made (jackknife: refits made).
+    jackknife : list of ndarray or None
+        The leave-one-batch-out A of each profile (NaN: a failed refit), with
+        ``interval_method = "jackknife"``.
     level : float
+    interval_method : str
     """
 
     def __init__(self, **kw):
@@ -166,7 +183,7 @@ def _pair(p, idx, what, n_r):
 class _Profile:
     """One annulus: geometry, its NGF curve cache, and its DEM data."""
 
-    def __init__(self, idx, p, rheology, bc, d, P, m, n):
+    def __init__(self, idx, p, rheology, bc, *, d, P, m, n):
         try:
             R, Ro, mu_wall = p["R"], p["Ro"], p["mu_wall"]
             r, mu, I = (np.asarray(p[k], dtype=float) for k in ("r", "mu", "I"))
@@ -264,17 +281,26 @@ def objective(A, profiles_data, n_grid=None, keep=False):
     return num / den if den > 0 else math.nan
 
 
+class _Fit(NamedTuple):
+    """The outcome of :func:`_minimise`."""
+    A: float
+    J: float
+    status: FitStatus
+    message: str
+    scan_J: np.ndarray
+
+
 def _minimise(data, scan_A, scan_keep, xatol):
-    """Scan + bracketed Brent in ln A.  Returns (A, J, status, message, scan_J)."""
+    """Scan + bracketed Brent in ln A.  Returns a :class:`_Fit` (A, J, status, message, scan_J)."""
     from scipy.optimize import minimize_scalar
 
     scan_J = np.array([objective(a, data, keep=scan_keep) for a in scan_A])
     if not np.any(np.isfinite(scan_J)):
-        return math.nan, math.nan, 3, "objective not finite anywhere on the scan", scan_J
+        return _Fit(math.nan, math.nan, FitStatus.NO_POINTS, "objective not finite anywhere on the scan", scan_J)
     j = int(np.nanargmin(np.where(np.isfinite(scan_J), scan_J, np.nan)))
     if j == 0 or j == scan_A.size - 1:
-        return (float(scan_A[j]), float(scan_J[j]), 2,
-                f"minimum at the edge of A_bounds (A = {scan_A[j]:.4g}); widen A_bounds", scan_J)
+        return _Fit(float(scan_A[j]), float(scan_J[j]), FitStatus.EDGE,
+                    f"minimum at the edge of A_bounds (A = {scan_A[j]:.4g}); widen A_bounds", scan_J)
     lo, hi = scan_A[j - 1], scan_A[j + 1]
     # one fixed grid per profile inside the bracket (the finest one, at its low end),
     # so that the objective is smooth in A during the refinement
@@ -282,8 +308,17 @@ def _minimise(data, scan_A, scan_keep, xatol):
     res = minimize_scalar(lambda t: objective(math.exp(t), data, n_grid), method="bounded",
                           bounds=(math.log(lo), math.log(hi)), options={"xatol": xatol})
     A = math.exp(res.x)
-    status, message = (0, "converged") if res.success else (4, f"minimiser: {res.message}")
-    return A, float(res.fun), status, message, scan_J
+    if res.success:
+        return _Fit(A, float(res.fun), FitStatus.CONVERGED, "converged", scan_J)
+    return _Fit(A, float(res.fun), FitStatus.NOT_CONVERGED, f"minimiser: {res.message}", scan_J)
+
+
+def _fit_points(data, scan_A, xatol):
+    """The statistic the bootstrap resamples: A fitted to the points ``data`` (one
+    ``(profile, mu, ln I, w)`` per profile) by :func:`_minimise`, or NaN where that fit does
+    not converge inside the scan (no points, an edge minimum, no convergence)."""
+    fit = _minimise(data, scan_A, True, xatol)
+    return fit.A if fit.status == FitStatus.CONVERGED else math.nan
 
 
 def _interval(A, boots, level, method, n_units):
@@ -320,9 +355,9 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
     profiles : sequence of mapping
         One per annulus, with ``R``, ``Ro`` [d] and ``mu_wall`` (= S_w/P_w)
         and 1-D arrays ``r`` [d], ``mu`` [-], ``I`` [-] of equal length;
-        optional ``I_err`` [-] (used with ``weighted=True``) and per-block
-        arrays ``mu_blocks``, ``I_blocks`` of shape ``(n_blocks, len(r))`` for
-        the bootstrap.
+        optional ``I_err`` [-] (used with ``weighted=True``), per-block arrays
+        ``mu_blocks``, ``I_blocks`` of shape ``(n_blocks, len(r))`` or replicates
+        ``mu_boot``, ``I_boot`` for the bootstrap, ``batches`` for the jackknife.
     I_range : (float, float), optional
         DEM points with ``I_range[0] <= I <= I_range[1]`` are compared.
     bc : {"dirichlet", "neumann"}, optional
@@ -332,7 +367,7 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
     n_scan : int, optional
         Points of the logarithmic coarse scan (>= 3).
     n_boot : int, optional
-        Bootstrap replicates (0: no interval).
+        Bootstrap replicates (0: no bootstrap interval).
     level : float, optional
         Confidence level of the interval, in (0, 1).
     seed : int, optional
@@ -345,36 +380,63 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
         Fixed solver grid for every solve (default: converged default grids).
     xatol : float, optional
         Tolerance on ``ln A`` of the bounded minimisation.
-    interval_method : {"t", "percentile"}, optional
-        ``"t"`` (default): ``A exp(-/+ t_{n-1} s_boot sqrt(n/(n-1)))`` with ``s_boot``
-        the standard deviation of ln A over the replicate fits and ``n`` the number of
-        resampled units (blocks; the fewest over the profiles).  This corrects
-        the known under-coverage of the bootstrap with few blocks (8 in the
-        paper's protocol: the plain percentile interval covers about 89 %
-        instead of 95 %).  ``"percentile"``: the central ``level`` range of the
-        replicate fits.
+    interval_method : {"t", "percentile", "jackknife"}, optional
+        ``"t"`` (default): ``A exp(-/+ t_{n-1} s_boot sqrt(n/(n-1)))``, ``s_boot`` the
+        standard deviation of ln A over the bootstrap fits, ``n`` the resampled units
+        (blocks; the fewest over the profiles): this corrects the under-coverage of
+        the bootstrap with few blocks (with 8 the percentile interval covers about
+        89 % instead of 95 %).  ``"percentile"``: the central ``level`` range of the
+        bootstrap fits.  ``"jackknife"``: delete-one-batch (:func:`_jackknife_interval`).
 
     Returns
     -------
     CalibrationResult
-        ``.A``, ``.interval``, ``.objective``, ``.status``, ``.message``,
-        ``.success``, ``.n_points`` and diagnostics.  Numerical trouble is
+        ``.A``, ``.interval``, ``.objective``, ``.status`` (a :class:`FitStatus`),
+        ``.message``, ``.success``, ``.n_points`` and diagnostics.  Numerical trouble is
         reported in ``status``; invalid input raises ``ParameterError``.
     """
+    problem = _prepare(rheology, profiles, I_range, bc, A_bounds=A_bounds, n_scan=n_scan, n_boot=n_boot,
+                       level=level, seed=seed, weighted=weighted, d=d, P=P, m=m, n=n, xatol=xatol,
+                       interval_method=interval_method)
+    if sum(problem.counts) == 0:
+        return _result(problem, *_no_points(problem))
+    fit = _minimise(problem.data, problem.scan_A, True, xatol)
+    return _result(problem, fit, _spread(problem, fit))
+
+
+class _Problem:
+    """One call of :func:`fit_A`, validated and prepared (:func:`_prepare`)."""
+
+    def __init__(self, rheology, profiles, profs, data, scan_A, options):
+        self.rheology = rheology
+        self.profiles = profiles          # as given (the jackknife remakes them)
+        self.profs = profs                # each as a _Profile
+        self.data = data                  # (profile, mu, ln I, w) of the points each fits
+        self.counts = [int(t[1].size) for t in data]
+        self.scan_A = scan_A              # the coarse logarithmic scan of A
+        self.options = options            # fit_A's keyword options, validated
+
+
+def _check_pair(name, pair):
+    """``(low, high)`` from ``pair``: two numbers with ``0 < low < high``, else ParameterError."""
+    try:
+        lo, hi = (float(v) for v in pair)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {pair!r}: expected two numbers (low, high)") from None
+    lo = check_number(f"{name}[0]", lo, 0.0, None, lo_open=True)
+    hi = check_number(f"{name}[1]", hi, lo, None, lo_open=True)
+    return lo, hi
+
+
+def _prepare(rheology, profiles, I_range, bc, *, A_bounds, n_scan, n_boot, level, seed, weighted, d, P, m, n,
+             xatol, interval_method):
+    """Validate the arguments of :func:`fit_A` (ParameterError on the first bad one) and
+    prepare its fit: a :class:`_Problem` with each profile as a :class:`_Profile`, the points
+    it fits (:meth:`_Profile.select`) and the logarithmic scan of A over ``A_bounds``."""
     check_rheology(rheology)
     bc = check_choice("bc", bc, BCS)
-    try:
-        I_lo, I_hi = (float(v) for v in I_range)
-    except (TypeError, ValueError):
-        raise ParameterError(f"I_range = {I_range!r}: expected two numbers (low, high)") from None
-    I_lo = check_number("I_range[0]", I_lo, 0.0, None, lo_open=True)
-    I_hi = check_number("I_range[1]", I_hi, I_lo, None, lo_open=True)
-    try:
-        A_lo, A_hi = (float(v) for v in A_bounds)
-    except (TypeError, ValueError):
-        raise ParameterError(f"A_bounds = {A_bounds!r}: expected two numbers (low, high)") from None
-    A_lo = check_number("A_bounds[0]", A_lo, 0.0, None, lo_open=True)
-    A_hi = check_number("A_bounds[1]", A_hi, A_lo, None, lo_open=True)
+    I_range = _check_pair("I_range", I_range)
+    A_bounds = _check_pair("A_bounds", A_bounds)
     n_scan = check_number("n_scan", n_scan, 3, None, integer=True)
     n_boot = check_number("n_boot", n_boot, 0, None, integer=True)
     level = check_number("level", level, 0.0, 1.0, lo_open=True, hi_open=True)
@@ -387,73 +449,92 @@ def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=
         n = check_number("n", n, 3, None, integer=True)
     if isinstance(profiles, dict) or not hasattr(profiles, "__len__") or len(profiles) == 0:
         raise ParameterError("profiles: expected a non-empty sequence of profile mappings")
-    profs = [_Profile(i, p, rheology, bc, d, P, m, n) for i, p in enumerate(profiles)]
-    rng_I = (I_lo, I_hi)
+    profs = [_Profile(i, p, rheology, bc, d=d, P=P, m=m, n=n) for i, p in enumerate(profiles)]
+    data = [(pr, *pr.select(pr.mu, pr.I, I_range, weighted, pr.I_err)) for pr in profs]
+    options = dict(I_range=I_range, bc=bc, A_bounds=A_bounds, n_scan=n_scan, n_boot=n_boot, level=level,
+                   seed=seed, weighted=weighted, d=d, P=P, m=m, n=n, xatol=xatol, interval_method=interval_method)
+    return _Problem(rheology, profiles, profs, data, np.geomspace(*A_bounds, n_scan), options)
 
-    data = [(pr, *pr.select(pr.mu, pr.I, rng_I, weighted, pr.I_err)) for pr in profs]
-    counts = [int(t[1].size) for t in data]
-    scan_A = np.geomspace(A_lo, A_hi, n_scan)
-    if sum(counts) == 0:
-        return CalibrationResult(A=math.nan, interval=(math.nan, math.nan), objective=math.nan,
-                                 status=3, message=f"no DEM points with I in {rng_I} inside the NGF mu range",
-                                 n_points=0, n_points_per_profile=counts, scan_A=scan_A,
-                                 n_below_floor=[int(np.sum(pr.in_range(pr.mu, pr.I, rng_I) & ~pr.above_floor(pr.I)))
-                                                for pr in profs], per_profile=[],
-                                 scan_objective=np.full(n_scan, np.nan), bootstrap=np.array([]),
-                                 level=level, n_boot=n_boot, n_boot_failed=0)
-    A, J, status, message, scan_J = _minimise(data, scan_A, True, xatol)
 
-    boots = []
-    n_fail = 0
+class _Spread(NamedTuple):
+    """A's interval and what it was made from."""
+    interval: tuple
+    bootstrap: np.ndarray       # A of each successful bootstrap replicate
+    jackknife: list | None      # the leave-one-batch-out A per profile (jackknife only)
+    n_boot: int                 # the replicates (bootstrap) or refits (jackknife) made
+    n_failed: int
+
+
+def _no_points(problem):
+    """The fit and the interval of a problem without any point to fit."""
+    fit = _Fit(math.nan, math.nan, FitStatus.NO_POINTS,
+               f"no DEM points with I in {problem.options['I_range']} inside the NGF mu range",
+               np.full(problem.options["n_scan"], np.nan))
+    return fit, _Spread((math.nan, math.nan), np.array([]), None, problem.options["n_boot"], 0)
+
+
+def _spread(problem, fit):
+    """A's interval by the problem's ``interval_method`` around the fit (a :class:`_Spread`):
+    the bootstrap (:func:`_bootstrap` of :func:`_fit_points` on :func:`_replicate`) or the
+    jackknife (:func:`_jackknife` of :func:`_refit_statistic`); none unless the fit converged
+    or stopped at the edge of ``A_bounds``."""
+    o, profs = problem.options, problem.profs
     given = all(pr.boot is not None for pr in profs)
     if not given and any(pr.boot is not None for pr in profs):
         raise ParameterError("profiles: mu_boot/I_boot given for some profiles only; give them for all or none")
-    if given:
-        n_boot = min(n_boot, min(pr.boot[0].shape[0] for pr in profs))
-    if n_boot > 0 and status in (0, 2) and interval_method != "jackknife":
-        rng = np.random.default_rng(seed)
-        for b in range(n_boot):
-            rep = []
-            for pr, mu_sel, _, _ in data:
-                if given:
-                    mb, ib = pr.boot
-                    rep.append((pr, *pr.select(mb[b], ib[b], rng_I, False)))
-                elif pr.blocks is not None:
-                    mb, ib = pr.blocks
-                    k = rng.integers(0, mb.shape[0], mb.shape[0])
-                    rep.append((pr, *pr.select(mb[k].mean(axis=0), ib[k].mean(axis=0), rng_I, False)))
-                else:
-                    mu_all, lnI_all, w_all = pr.select(pr.mu, pr.I, rng_I, weighted, pr.I_err)
-                    k = rng.integers(0, mu_all.size, mu_all.size) if mu_all.size else np.array([], int)
-                    rep.append((pr, mu_all[k], lnI_all[k], w_all[k]))
-            if sum(t[1].size for t in rep) == 0:
-                n_fail += 1
-                continue
-            Ab, _, st, _, _ = _minimise(rep, scan_A, True, max(xatol, 1e-4))
-            if st == 0:
-                boots.append(Ab)
-            else:
-                n_fail += 1
-    boots = np.array(boots)
-    interval, jack = (math.nan, math.nan), None
-    if interval_method != "jackknife":
-        interval = _interval(A, boots, level, interval_method,
-                             min(_units(pr, c) for pr, c in zip(profs, counts) if c > 0))
-    elif status in (0, 2):
-        opts = dict(I_range=rng_I, bc=bc, A_bounds=(A_lo, A_hi), n_scan=n_scan, n_boot=0, level=level,
-                    weighted=weighted, d=d, P=P, m=m, n=n, xatol=xatol)
-        interval, jack, n_fail = _jackknife_interval(rheology, profiles, A, opts)
-        n_boot = sum(j.size for j in jack)
-    if n_fail:
-        message += f"; {n_fail} of {n_boot} bootstrap replicates failed (edge of A_bounds or no points)"
-    return CalibrationResult(A=float(A), interval=interval, objective=float(J), status=status,
-                             message=message, n_points=int(sum(counts)), n_points_per_profile=counts,
-                             n_below_floor=[int(np.sum(pr.in_range(pr.mu, pr.I, rng_I) & ~pr.above_floor(pr.I)))
-                                            for pr in profs],
-                             per_profile=_per_profile(data, profs, A, rng_I) if np.isfinite(A) else [],
-                             scan_A=scan_A, scan_objective=scan_J, bootstrap=boots, level=level,
-                             n_boot=n_boot, n_boot_failed=int(n_fail), jackknife=jack,
-                             interval_method=interval_method)
+    n_boot = min(o["n_boot"], min(pr.boot[0].shape[0] for pr in profs)) if given else o["n_boot"]
+    usable = fit.status in (FitStatus.CONVERGED, FitStatus.EDGE)
+    if o["interval_method"] == "jackknife":
+        if not usable:
+            return _Spread((math.nan, math.nan), np.array([]), None, n_boot, 0)
+        jack = _jackknife(problem.profiles, _refit_statistic(problem))
+        n_fail = sum(int(np.sum(~np.isfinite(loo))) for loo in jack)
+        return _Spread(_jackknife_interval(fit.A, jack, n_fail, o["level"]), np.array([]), jack,
+                       sum(loo.size for loo in jack), n_fail)
+    boots, n_fail = np.array([]), 0
+    if n_boot > 0 and usable:
+        xatol = max(o["xatol"], 1e-4)
+        boots, n_fail = _bootstrap(lambda b, rng: _replicate(problem, b, rng),
+                                   lambda data: _fit_points(data, problem.scan_A, xatol),
+                                   n_boot, np.random.default_rng(o["seed"]))
+    n_units = min(_units(pr, c) for pr, c in zip(profs, problem.counts) if c > 0)
+    return _Spread(_interval(fit.A, boots, o["level"], o["interval_method"], n_units), boots, None, n_boot, n_fail)
+
+
+def _bootstrap(resample, statistic, n_boot, rng):
+    """Bootstrap replicates of a statistic: ``statistic(resample(b, rng))`` for
+    ``b = 0 … n_boot − 1`` in turn.  Returns (the values that are not NaN, in order, as an
+    array; the number of NaN values: the failed replicates)."""
+    values, n_fail = [], 0
+    for b in range(n_boot):
+        value = statistic(resample(b, rng))
+        if math.isnan(value):
+            n_fail += 1
+        else:
+            values.append(value)
+    return np.array(values), n_fail
+
+
+def _replicate(problem, b, rng):
+    """The ``b``-th bootstrap replicate of the points a problem fits, one ``(profile, mu,
+    ln I, w)`` per profile, from the profile's ``b``-th given replicate (``mu_boot``,
+    ``I_boot``), else from its blocks drawn with replacement and averaged, else from its
+    own points drawn with replacement (unweighted but in the last case; the draws come
+    from ``rng``, profile by profile)."""
+    I_range = problem.options["I_range"]
+    rep = []
+    for pr, mu, lnI, w in problem.data:
+        if pr.boot is not None:
+            mb, ib = pr.boot
+            rep.append((pr, *pr.select(mb[b], ib[b], I_range, False)))
+        elif pr.blocks is not None:
+            mb, ib = pr.blocks
+            k = rng.integers(0, mb.shape[0], mb.shape[0])
+            rep.append((pr, *pr.select(mb[k].mean(axis=0), ib[k].mean(axis=0), I_range, False)))
+        else:
+            k = rng.integers(0, mu.size, mu.size) if mu.size else np.array([], int)
+            rep.append((pr, mu[k], lnI[k], w[k]))
+    return rep
 
 
 def profile_of_batches(profile, sel=None):
@@ -485,44 +566,62 @@ def profile_of_batches(profile, sel=None):
     return out
 
 
-def _jackknife_interval(rheology, profiles, A, opts):
-    """The delete-one-batch jackknife interval of ``A`` (``interval_method="jackknife"``).
+def _refit_statistic(problem):
+    """The statistic the jackknife resamples: a function of a list of profile mappings
+    giving A of :func:`fit_A` on them with the problem's options (no interval), or NaN
+    where that fit did not converge inside ``A_bounds``."""
+    options = {k: v for k, v in problem.options.items() if k not in ("seed", "interval_method")}
+    options["n_boot"] = 0
 
-    For each annulus j and each of its k_j batches i, A is refitted with that annulus'
-    profile remade from its other batches (:func:`profile_of_batches`: the wall stress, the
-    outer radius and the noise floor included) and the others as given.  The annuli are
-    independent runs, so the variances add (a stratified jackknife):
-    ``s² = Σ_j (k_j − 1)/k_j Σ_i (ln A_(j,i) − mean_i ln A_(j,i))²``, and the interval is
-    ``A exp(∓ t s)`` with ``t`` Student's at ``min_j k_j − 1`` degrees of freedom.
-    Returns (interval, the leave-one-out A per annulus, failed refits)."""
-    from scipy.stats import t as student_t
+    def statistic(profiles):
+        r = fit_A(problem.rheology, profiles, **options)
+        return r.A if r.status == FitStatus.CONVERGED and r.A > 0 else math.nan
+    return statistic
 
+
+def _jackknife(profiles, statistic):
+    """The delete-one-batch jackknife values of ``statistic`` (a function of a list of
+    profile mappings): for each profile j and each of its k_j batches i, the statistic of
+    the profiles with profile j remade from its other batches (:func:`profile_of_batches`:
+    the wall stress, the outer radius and the noise floor included) and the others as
+    given.  Returns one array of k_j values per profile."""
     missing = [i for i, p in enumerate(profiles) if p.get("batches") is None]
     if missing:
         raise ParameterError(f"interval_method = 'jackknife': profiles {missing} carry no batches "
                              "(give each profile its 'batches', see profile_of_batches)")
-    var, jack, n_fail, ks = 0.0, [], 0, []
+    jack = []
     for j, p in enumerate(profiles):
         k = int(np.asarray(p["batches"]["s"]).shape[0])
         if k < 3:
             raise ParameterError(f"profiles[{j}]: {k} batches; the jackknife needs at least 3")
-        ks.append(k)
         loo = []
         for i in range(k):
             sub = list(profiles)
             sub[j] = profile_of_batches(p, np.delete(np.arange(k), i))
-            r = fit_A(rheology, sub, **opts)
-            loo.append(r.A if r.status == 0 and r.A > 0 else math.nan)
-        loo = np.array(loo)
-        n_fail += int(np.sum(~np.isfinite(loo)))
-        jack.append(loo)
+            loo.append(statistic(sub))
+        jack.append(np.array(loo))
+    return jack
+
+
+def _jackknife_interval(A, jack, n_fail, level):
+    """The delete-one-batch jackknife interval of ``A`` (``interval_method="jackknife"``) from
+    the leave-one-out values ``jack`` of :func:`_jackknife` (NaN: a failed refit, ``n_fail``
+    of them).  The annuli are independent runs, so the variances add (a stratified
+    jackknife): ``s² = Σ_j (k_j − 1)/k_j Σ_i (ln A_(j,i) − mean_i ln A_(j,i))²`` over the
+    refits that succeeded, and the interval is ``A exp(∓ t s)`` with ``t`` Student's at
+    ``min_j k_j − 1`` degrees of freedom; (NaN, NaN) when more than half the refits failed."""
+    from scipy.stats import t as student_t
+
+    ks = [loo.size for loo in jack]
+    if n_fail > sum(ks) // 2:
+        return (math.nan, math.nan)
+    var = 0.0
+    for loo in jack:
         ln = np.log(loo[np.isfinite(loo)])
         if ln.size >= 2:
             var += (ln.size - 1) / ln.size * float(np.sum((ln - ln.mean()) ** 2))
-    if n_fail > sum(ks) // 2:
-        return (math.nan, math.nan), jack, n_fail
-    half = float(student_t.ppf((1 + opts["level"]) / 2, min(ks) - 1)) * math.sqrt(var)
-    return (A * math.exp(-half), A * math.exp(half)), jack, n_fail
+    half = float(student_t.ppf((1 + level) / 2, min(ks) - 1)) * math.sqrt(var)
+    return (A * math.exp(-half), A * math.exp(half))
 
 
 def _units(pr, count):
@@ -549,6 +648,25 @@ def _per_profile(data, profs, A, I_range):
     return out
 
 
+def _result(problem, fit, spread):
+    """The :class:`CalibrationResult` of a problem's fit (a :class:`_Fit`) and its interval
+    (a :class:`_Spread`): the one place it is made."""
+    I_range, counts = problem.options["I_range"], problem.counts
+    message = fit.message
+    if spread.n_failed:
+        message += (f"; {spread.n_failed} of {spread.n_boot} bootstrap replicates failed "
+                    "(edge of A_bounds or no points)")
+    return CalibrationResult(
+        A=float(fit.A), interval=spread.interval, objective=float(fit.J), status=fit.status, message=message,
+        n_points=int(sum(counts)), n_points_per_profile=counts,
+        n_below_floor=[int(np.sum(pr.in_range(pr.mu, pr.I, I_range) & ~pr.above_floor(pr.I)))
+                       for pr in problem.profs],
+        per_profile=_per_profile(problem.data, problem.profs, fit.A, I_range) if np.isfinite(fit.A) else [],
+        scan_A=problem.scan_A, scan_objective=fit.scan_J, bootstrap=spread.bootstrap,
+        level=problem.options["level"], n_boot=spread.n_boot, n_boot_failed=int(spread.n_failed),
+        jackknife=spread.jackknife, interval_method=problem.options["interval_method"])
+
+
 def assess(result, steady=None, A_ref=None, thresholds=None):
     """A verdict on a calibration: ``{"verdict", "reasons", "summary", "checks"}``.
 
@@ -566,9 +684,25 @@ def assess(result, steady=None, A_ref=None, thresholds=None):
     th = dict(THRESHOLDS)
     th.update(thresholds or {})
     bad, warn = [], []
-    A = result.A
-    lo, hi = result.interval
-    if result.status != 0 or not np.isfinite(A):
+    for check in (_check_fit, _check_geometries, _check_interval):
+        b, w = check(result, th)
+        bad += b
+        warn += w
+    for name, ok in (steady or []):
+        if not ok:
+            warn.append(f"{name} did not pass its stationarity test: A may still move with a longer transient")
+    verdict = "unreliable" if bad else ("caution" if warn else "reliable")
+    reasons = bad + warn
+    return {"verdict": verdict, "reasons": reasons, "summary": _summary(result, verdict, reasons, steady, A_ref),
+            "checks": {"rms_log_I": result.rms_log_I, "boot_failed": getattr(result, "n_boot_failed", 0) or 0,
+                       "n_boot": getattr(result, "n_boot", 0) or 0}}
+
+
+def _check_fit(result, th):
+    """The checks of :func:`assess` on the fit itself (convergence, overall misfit):
+    (reasons it is unreliable, reasons for caution)."""
+    bad, warn = [], []
+    if result.status != FitStatus.CONVERGED or not np.isfinite(result.A):
         bad.append(f"the fit did not converge inside A_bounds ({result.message})")
     rms = result.rms_log_I
     if np.isfinite(rms):
@@ -578,6 +712,13 @@ def assess(result, steady=None, A_ref=None, thresholds=None):
         elif rms > th["rms_good"]:
             warn.append(f"the misfit is moderate: rms of ln I = {rms:.2f} (a factor {math.exp(rms):.1f} in I; "
                         f"above ln 2 = {th['rms_good']:.2f})")
+    return bad, warn
+
+
+def _check_geometries(result, th):
+    """The checks of :func:`assess` on each geometry (points, bias, points above the noise
+    floor): (reasons it is unreliable: none, reasons for caution)."""
+    warn = []
     for p in getattr(result, "per_profile", []):
         name = f"R = {p['R']:g}"
         if p["n_points"] < th["points"]:
@@ -588,6 +729,15 @@ def assess(result, steady=None, A_ref=None, thresholds=None):
         if np.isfinite(p["resolved"]) and p["resolved"] < th["resolved"]:
             warn.append(f"{name}: {100 * (1 - p['resolved']):.0f} % of its points in the I range are below the "
                         "noise floor")
+    return [], warn
+
+
+def _check_interval(result, th):
+    """The checks of :func:`assess` on the interval (failed replicates, width): (reasons it
+    is unreliable, reasons for caution)."""
+    bad, warn = [], []
+    A = result.A
+    lo, hi = result.interval
     nb = getattr(result, "n_boot", 0) or 0
     nf = getattr(result, "n_boot_failed", 0) or 0
     if nb:
@@ -604,10 +754,13 @@ def assess(result, steady=None, A_ref=None, thresholds=None):
             warn.append(f"A is poorly constrained: the interval spans ±{100 * half:.0f} %")
     elif nb:
         warn.append("no interval (no successful bootstrap replicate)")
-    for name, ok in (steady or []):
-        if not ok:
-            warn.append(f"{name} did not pass its stationarity test: A may still move with a longer transient")
-    verdict = "unreliable" if bad else ("caution" if warn else "reliable")
+    return bad, warn
+
+
+def _summary(result, verdict, reasons, steady, A_ref):
+    """The one-line summary of :func:`assess`."""
+    A, rms = result.A, result.rms_log_I
+    lo, hi = result.interval
     iv = f" [{lo:.2f}, {hi:.2f}]" if np.isfinite(lo) and np.isfinite(hi) else ""
     line = f"A = {A:.2f}{iv}" if np.isfinite(A) else "A: no value"
     words = {"reliable": "reliable", "caution": "use with caution", "unreliable": "do not use"}[verdict]
@@ -619,11 +772,9 @@ def assess(result, steady=None, A_ref=None, thresholds=None):
     if A_ref is not None and np.isfinite(lo) and np.isfinite(hi):
         inside = lo <= A_ref <= hi
         line += f"; the paper's {A_ref:.2f} is {'inside' if inside else 'outside'} the interval"
-    reasons = bad + warn
     if reasons:
         line += " (" + "; ".join(reasons) + ")"
-    return {"verdict": verdict, "reasons": reasons, "summary": line,
-            "checks": {"rms_log_I": rms, "boot_failed": nf, "n_boot": nb}}
+    return line
 
 
 def profile_of_run(ds, stress="contact", average="area", n_boot=200, seed=0, batches=0):
