@@ -30,6 +30,21 @@ interpolate them onto a uniform solver grid, as
 The steady equation flows wherever ``mu > mu_s`` somewhere, however narrow the
 chute; the threshold of flow needs the dynamic form of NGF and is in
 :mod:`ngf.continuum.stability`.
+
+Examples
+--------
+>>> from ngf.rheology import LocalRheology
+>>> loc = LocalRheology(mu_s=0.265, mu0=0.27, b=1.45, C=0.025)
+>>> sol = solve_gravity_shear(40.0, 0.30, loc, 0.8, weight=0.5)
+>>> round(sol.info["yield_depth"], 3)   # 40 (1/0.5)(0.30/0.265 - 1)
+10.566
+>>> bool(sol.g[0] == 0 and sol.g[sol.y.size // 2] > 0)   # creep below the yield depth
+True
+>>> sol = solve_chute(40.0, 0.35, loc, 0.8)
+>>> sol.info["geometry"], round(sol.info["plug_width"], 3)
+('chute', 30.286)
+>>> bool(sol.V == sol.v.max() > 0 and sol.v[0] == 0)
+True
 """
 from __future__ import annotations
 
@@ -98,17 +113,19 @@ def solve_gravity_shear(H, tau, rheology, A, *, P_top=1.0, weight=0.0, P=None, b
     ------
     ngf.errors.ParameterError
         On invalid input, naming the parameter.
-
-    Examples
-    --------
-    >>> from ngf.rheology import LocalRheology
-    >>> loc = LocalRheology(mu_s=0.265, mu0=0.27, b=1.45, C=0.025)
-    >>> sol = solve_gravity_shear(40.0, 0.30, loc, 0.8, weight=0.5)
-    >>> round(sol.info["yield_depth"], 3)   # 40 (1/0.5)(0.30/0.265 - 1)
-    10.566
-    >>> bool(sol.g[0] == 0 and sol.g[sol.y.size // 2] > 0)   # creep below the yield depth
-    True
     """
+    H, tau, P_top, weight, A, bc, d, m, n = _check_gravity_shear(
+        H, tau, rheology, A, P_top=P_top, weight=weight, P=P, bc=bc, d=d, m=m, n=n)
+    y, muy, Py, hint = _gravity_shear_grid(H, tau, rheology.mu_s, A, d, n, P_top=P_top,
+                                           weight=weight, P=P)
+    info = _gravity_shear_info(H, tau, y, muy, Py, rheology.mu_s, P_top=P_top, weight=weight, P=P)
+    return solve_on_grid(y, muy, rheology, A, geometry="planar", bc=bc, d=d, P=Py, m=m, info=info,
+                         status_hint=hint, flow="gravity-shear")
+
+
+def _check_gravity_shear(H, tau, rheology, A, *, P_top, weight, P, bc, d, m, n):
+    """The inputs of :func:`solve_gravity_shear` checked (ParameterError naming the first bad
+    one): ``(H, tau, P_top, weight, A, bc, d, m, n)``, ``n`` fixed by an array ``P``."""
     H = check_number("H", H, 0.0, None, lo_open=True)
     tau = check_number("tau", tau, 0.0, None)
     check_rheology(rheology)
@@ -116,7 +133,6 @@ def solve_gravity_shear(H, tau, rheology, A, *, P_top=1.0, weight=0.0, P=None, b
     weight = check_number("weight", weight, 0.0, None)
     A, bc, d, _, m = check_common(A, bc, d, 1.0, m)
     n = _check_n(n)
-    mu_s = rheology.mu_s
     if P is not None:
         if weight != 0.0 or P_top != 1.0:
             raise ParameterError(f"P = {_short(P)}: give a pressure profile P, or P_top and weight, "
@@ -125,7 +141,13 @@ def solve_gravity_shear(H, tau, rheology, A, *, P_top=1.0, weight=0.0, P=None, b
             raise ParameterError(f"P = {P!r}: expected a function P(y) or an array of values on the "
                                  "nodes; a uniform pressure is P_top")
         n = nodes_of_arrays(n, P=P)
+    return H, tau, P_top, weight, A, bc, d, m, n
 
+
+def _gravity_shear_grid(H, tau, mu_s, A, d, n, *, P_top, weight, P):
+    """The solver grid of shear under gravity: ``(y, mu, P, hint)``, the nodes from 0 to ``H``
+    (``n``, or the default grid: at least :data:`N_MIN`), ``mu = tau/P`` and the pressure on
+    them (the number ``P_top`` where uniform), the status hint (1: the default ``n`` capped)."""
     def pressure(y):
         if P is None:
             return P_top if weight == 0.0 else P_top + weight * (H - y) / H
@@ -140,7 +162,13 @@ def solve_gravity_shear(H, tau, rheology, A, *, P_top=1.0, weight=0.0, P=None, b
     y = np.linspace(0.0, H, n)
     Py = pressure(y)
     muy = np.full(n, tau / Py) if np.ndim(Py) == 0 else tau / Py
-    mu_top = float(muy[-1])
+    return y, muy, Py, hint
+
+
+def _gravity_shear_info(H, tau, y, mu, P_y, mu_s, *, P_top, weight, P):
+    """The geometry's entries of :func:`solve_gravity_shear`'s ``info``, the yield depth among
+    them (from the statics for ``P_top, weight``; measured on the grid for a profile ``P``)."""
+    mu_top = float(mu[-1])
     if P is None:
         if mu_top <= mu_s:
             depth = 0.0
@@ -149,12 +177,10 @@ def solve_gravity_shear(H, tau, rheology, A, *, P_top=1.0, weight=0.0, P=None, b
         else:
             depth = min(H, H * (P_top / weight) * (mu_top / mu_s - 1.0))
     else:
-        depth = source_width(y, muy, mu_s)
-    info = {"H": H, "h": H / (n - 1), "tau": tau, "P_top": P_top if P is None else float(Py[-1]),
-            "weight": weight if P is None else float(Py[0] - Py[-1]), "mu_top": mu_top,
+        depth = source_width(y, mu, mu_s)
+    return {"H": H, "h": H / (y.size - 1), "tau": tau, "P_top": P_top if P is None else float(P_y[-1]),
+            "weight": weight if P is None else float(P_y[0] - P_y[-1]), "mu_top": mu_top,
             "yield_depth": float(depth)}
-    return solve_on_grid(y, muy, rheology, A, geometry="planar", bc=bc, d=d, P=Py, m=m, info=info,
-                         status_hint=hint, flow="gravity-shear")
 
 
 def solve_gravity_shear_profile(y, mu, rheology, A, *, P=1.0, bc="dirichlet", d=1.0, m=1.0,
@@ -217,10 +243,8 @@ def solve_chute(W, mu_w, rheology, A, *, P=1.0, bc="dirichlet", d=1.0, m=1.0, n=
         Width between the walls [d], > 0.
     mu_w : float
         Stress ratio at the walls [-], > 0.
-    rheology : LocalRheology
-        The local law (``mu_s`` and the inverse ``I(mu)``).
-    A : float
-        Nonlocal amplitude [-], > 0.
+    rheology, A
+        As in :func:`solve_gravity_shear`.
     P : float, callable or array_like, optional
         Pressure [P_w] (> 0): a number (uniform, default 1), a function
         ``P(x)`` or values on the ``n`` uniform nodes from 0 to ``W``.  It
@@ -238,12 +262,10 @@ def solve_chute(W, mu_w, rheology, A, *, P=1.0, bc="dirichlet", d=1.0, m=1.0, n=
         default from :func:`ngf.continuum.default_points`, at least
         :data:`N_MIN`, made odd.
     half : bool, optional
-        True (default): solve on ``[0, W/2]`` with ``bc`` at the wall and
-        ``g' = 0`` at the centre by symmetry (the centre's full cell folded
-        onto its half: the same discrete equations as the full width), then
-        mirror.  False: solve the full width with ``bc`` at both walls
-        (needed for a non-symmetric ``P``); for symmetric input the two agree
-        to rounding.
+        True (default): solve on ``[0, W/2]``, ``bc`` at the wall and ``g' = 0``
+        at the centre (by symmetry: the same discrete equations as the full
+        width), and mirror.  False: the full width, ``bc`` at both walls (needed
+        for a non-symmetric ``P``); for symmetric input the two agree to rounding.
 
     Returns
     -------
@@ -261,29 +283,37 @@ def solve_chute(W, mu_w, rheology, A, *, P=1.0, bc="dirichlet", d=1.0, m=1.0, n=
     ------
     ngf.errors.ParameterError
         On invalid input, naming the parameter.
-
-    Examples
-    --------
-    >>> from ngf.rheology import LocalRheology
-    >>> loc = LocalRheology(mu_s=0.265, mu0=0.27, b=1.45, C=0.025)
-    >>> sol = solve_chute(40.0, 0.35, loc, 0.8)
-    >>> sol.info["geometry"], round(sol.info["plug_width"], 3)
-    ('chute', 30.286)
-    >>> bool(sol.V == sol.v.max() > 0 and sol.v[0] == 0)
-    True
     """
+    W, mu_w, A, bc, d, P, m, n = _check_chute(W, mu_w, rheology, A, P=P, bc=bc, d=d, m=m, n=n,
+                                              half=half)
+    x, mu, Px, hint = _chute_grid(W, mu_w, P, n, rheology.mu_s, A, d)
+    info = _chute_info(W, mu_w, half, x.size, rheology.mu_s)
+    if half:
+        return _solve_half_chute(x, mu, Px, rheology, A, bc=bc, d=d, m=m, info=info, hint=hint)
+    return _solve_full_chute(x, mu, Px, rheology, A, bc=bc, d=d, m=m, info=info, hint=hint)
+
+
+def _check_chute(W, mu_w, rheology, A, *, P, bc, d, m, n, half):
+    """The inputs of :func:`solve_chute` checked (ParameterError naming the first bad one):
+    ``(W, mu_w, A, bc, d, P, m, n)``, ``n`` fixed by an array ``P``."""
     W = check_number("W", W, 0.0, None, lo_open=True)
     mu_w = check_number("mu_w", mu_w, 0.0, None, lo_open=True)
     check_rheology(rheology)
     A, bc, d, P, m = check_common(A, bc, d, P, m, P_callable=True)
     if not isinstance(half, (bool, np.bool_)):
         raise ParameterError(f"half = {half!r}: allowed values are True, False")
-    wall_bc = _chute_bc(bc, half)
+    _chute_bc(bc, half)  # a half-width solve needs the same condition at both walls
     n = _check_n(n, odd=True)
     n = nodes_of_arrays(n, P=P)
     if n is not None and n % 2 == 0:
         raise ParameterError(f"P: {n} values; the chute needs an odd number of nodes (one at the centre)")
-    mu_s = rheology.mu_s
+    return W, mu_w, A, bc, d, P, m, n
+
+
+def _chute_grid(W, mu_w, P, n, mu_s, A, d):
+    """The solver grid of the chute: ``(x, mu, P, hint)``, the nodes from 0 to ``W`` (``n``, or
+    the default grid: odd, at least :data:`N_MIN`), ``mu = mu_w |1 - 2x/W|`` and the pressure
+    on them (a number stays one), the status hint (1: the default ``n`` capped)."""
     hint = 0
     if n is None:
         dmu_max = max(abs(mu_w - mu_s), mu_s)
@@ -294,11 +324,14 @@ def solve_chute(W, mu_w, rheology, A, *, P=1.0, bc="dirichlet", d=1.0, m=1.0, n=
     x = np.linspace(0.0, W, n)
     mu = mu_w * np.abs(1.0 - 2.0 * x / W)
     Px = P if np.ndim(P) == 0 and not callable(P) else positive_profile("P", on_nodes("P", P, x))
-    info = {"W": W, "mu_w": mu_w, "half": bool(half), "h": W / (n - 1),
+    return x, mu, Px, hint
+
+
+def _chute_info(W, mu_w, half, n, mu_s):
+    """The geometry's entries of :func:`solve_chute`'s ``info`` on ``n`` nodes (the solve adds
+    ``v_end``)."""
+    return {"W": W, "mu_w": mu_w, "half": bool(half), "h": W / (n - 1),
             "plug_width": W * min(1.0, mu_s / mu_w) if mu_s > 0 else 0.0}
-    if half:
-        return _solve_half_chute(x, mu, Px, rheology, A, bc, wall_bc, d, m, info, hint)
-    return _solve_full_chute(x, mu, Px, rheology, A, bc, d, m, info, hint)
 
 
 def solve_chute_profile(x, mu, rheology, A, *, P=1.0, bc="dirichlet", d=1.0, m=1.0, n=None,
@@ -343,7 +376,7 @@ def solve_chute_profile(x, mu, rheology, A, *, P=1.0, bc="dirichlet", d=1.0, m=1
     mu_w = 0.5 * float(mus[0] + mus[-1])
     info = {"W": W, "mu_w": mu_w, "half": False, "h": W / (n - 1), "x0": x0,
             "plug_width": W - source_width(s, mus, mu_s)}
-    return _solve_full_chute(s, mus, Ps, rheology, A, bc, d, m, info, hint)
+    return _solve_full_chute(s, mus, Ps, rheology, A, bc=bc, d=d, m=m, info=info, hint=hint)
 
 
 def chute_velocity(x, gdot, xc):
@@ -364,8 +397,12 @@ def chute_velocity(x, gdot, xc):
     return np.concatenate(([0.0], np.cumsum(seg)))
 
 
-def _solve_half_chute(x, mu, P, rheology, A, bc, wall_bc, d, m, info, hint):
-    """Solve on ``[0, W/2]`` (the wall's ``bc``, ``g' = 0`` at the centre) and mirror."""
+def _solve_half_chute(x, mu, P, rheology, A, *, bc, d, m, info, hint):
+    """Solve on ``[0, W/2]`` (the wall's ``bc``, ``g' = 0`` at the centre) and mirror.
+
+    The centre's full cell is folded onto its half (the ``"symmetry"`` row of
+    :func:`ngf.continuum.fluidity.assemble`): the same discrete equations as the full width.
+    """
     n = x.size
     nh = (n + 1) // 2
     Ph = P
@@ -375,8 +412,8 @@ def _solve_half_chute(x, mu, P, rheology, A, bc, wall_bc, d, m, info, hint):
             raise ParameterError(f"P = {float(P[k])!r} at x = {float(x[k])!r} but {float(P[-1 - k])!r} at "
                                  f"x = {float(x[-1 - k])!r}: not symmetric about the centre; use half=False")
         Ph = P[:nh]
-    fields, st = solve_fields(x[:nh], mu[:nh], rheology, A, geometry="planar", bc=(wall_bc, "symmetry"),
-                              d=d, P=Ph, m=m)
+    fields, st = solve_fields(x[:nh], mu[:nh], rheology, A, geometry="planar",
+                              bc=(_chute_bc(bc, True), "symmetry"), d=d, P=Ph, m=m)
     v = integrate_velocity(x[:nh], fields["gdot"], "planar")
     full = {k: np.concatenate((a, a[-2::-1])) for k, a in fields.items() if k != "r"}
     full["v"] = np.concatenate((v, v[-2::-1]))
@@ -386,7 +423,9 @@ def _solve_half_chute(x, mu, P, rheology, A, bc, wall_bc, d, m, info, hint):
     return NGFSolution(status, STATUS_MESSAGES[status], info, r=x, **full)
 
 
-def _solve_full_chute(x, mu, P, rheology, A, bc, d, m, info, hint):
+def _solve_full_chute(x, mu, P, rheology, A, *, bc, d, m, info, hint):
+    """Solve across the full width, ``bc`` at both walls, and integrate the velocity along
+    gravity (:func:`chute_velocity`, the kink at the centre)."""
     fields, st = solve_fields(x, mu, rheology, A, geometry="planar", bc=bc, d=d, P=P, m=m)
     v = chute_velocity(x, fields["gdot"], 0.5 * (x[0] + x[-1]))
     status = st if st != 0 else hint
@@ -396,7 +435,8 @@ def _solve_full_chute(x, mu, P, rheology, A, bc, d, m, info, hint):
 
 
 def _chute_bc(bc, half):
-    """The wall condition of a half-width solve (both walls alike), or None for the full width."""
+    """The wall condition of a half-width solve: ``bc`` itself, or the first of a pair; with
+    ``half`` a pair of different conditions is a ParameterError."""
     if isinstance(bc, str):
         return bc
     if half and bc[0] != bc[1]:
