@@ -80,6 +80,7 @@ def source_width(r, mu, mu_s, samples=4001):
 
 
 def _check_geometry(R, Ro):
+    """The wall radii checked: ``0 < R < Ro``."""
     R = check_number("R", R, 0.0, None, lo_open=True)
     Ro = check_number("Ro", Ro, 0.0, None, lo_open=True)
     if not Ro > R:
@@ -88,6 +89,7 @@ def _check_geometry(R, Ro):
 
 
 def _check_n(n):
+    """A node count checked (an integer >= 3), or None (the default grid)."""
     if n is None:
         return None
     return check_number("n", n, 3, None, integer=True)

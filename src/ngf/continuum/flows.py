@@ -149,6 +149,7 @@ def _gravity_shear_grid(H, tau, mu_s, A, d, n, *, P_top, weight, P):
     (``n``, or the default grid: at least :data:`N_MIN`), ``mu = tau/P`` and the pressure on
     them (the number ``P_top`` where uniform), the status hint (1: the default ``n`` capped)."""
     def pressure(y):
+        """P [P_w] at ``y``."""
         if P is None:
             return P_top if weight == 0.0 else P_top + weight * (H - y) / H
         return positive_profile("P", on_nodes("P", P, y))
@@ -447,6 +448,7 @@ def _chute_bc(bc, half):
 
 # ---------------------------------------------------------------- shared checks
 def _check_n(n, odd=False):
+    """A node count checked (an integer >= 3; with ``odd`` odd and >= 5), or None (the default grid)."""
     if n is None:
         return None
     n = check_number("n", n, 5 if odd else 3, None, integer=True)
@@ -456,6 +458,7 @@ def _check_n(n, odd=False):
 
 
 def _short(value):
+    """``value`` for a message: its repr if a number, else ``<function>`` or ``<array>``."""
     return "<function>" if callable(value) else ("<array>" if np.ndim(value) > 0 else repr(value))
 
 
