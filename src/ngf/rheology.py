@@ -294,20 +294,27 @@ class LocalRheology:
             :class:`NonMonotonicRheologyWarning`.  A least-squares failure is
             reported in ``fit_info`` (``success`` False), not raised.
         """
+        I, mu, w = _fit_arrays(I, mu, sigma, npar=4)
+        guesses, (mu_lin, b_lin, Imed) = _starts(I, mu, w, p0)
+        best = cls._best_of(I, mu, w, guesses)
+        if best is None:  # every start failed: report, return the linear guess
+            out = cls(mu_lin, mu_lin, b_lin, max(Imed, 1e-8), I_max=float(np.max(I)))
+            out.fit_info = {"status": -1, "message": "least squares failed from every start",
+                            "success": False, "cost": np.nan, "chi2": np.nan,
+                            "dof": I.size - 4, "nfev": 0}
+            return out
+        out = cls(*best.x, I_max=float(np.max(I)))
+        _record_fit(out, best, I.size, rescale=sigma is None or not absolute_sigma)
+        _warn_about_fit(out, best.x, I.size)
+        return out
+
+    @classmethod
+    def _best_of(cls, I, mu, w, guesses):
+        """The least-squares fit of Eq. 5 to ``(I, mu)`` with weights ``w`` from each start in
+        ``guesses`` (bounded, trust-region reflective); the one of least cost among those with
+        finite parameters and ``b, C > 0``, or None if there is none."""
         from scipy.optimize import least_squares
 
-        I, mu, w = _fit_arrays(I, mu, sigma, npar=4)
-        lin = np.polyfit(I, mu, 1, w=w)
-        b_lin = max(float(lin[0]), 1e-3)
-        mu_lin = max(float(lin[1]), 0.0)
-        Imed = float(np.median(I[I > 0])) if np.any(I > 0) else 1e-2
-        guesses = []
-        if p0 is not None:
-            guesses.append(np.clip(np.asarray(p0, float), 1e-12, None))
-        for Cg in (0.1 * Imed, Imed, 10 * Imed):
-            for dmu in (-0.5, 0.5):
-                spread = dmu * max(np.ptp(mu), 1e-3) * 0.5
-                guesses.append(np.array([max(mu_lin + spread, 0.0), mu_lin, b_lin, max(Cg, 1e-8)]))
         lower = [0.0, 0.0, 0.0, 0.0]
         upper = [np.inf] * 4
 
@@ -329,41 +336,7 @@ class LocalRheology:
                 continue
             if best is None or res.cost < best.cost:
                 best = res
-        if best is None:  # every start failed: report, return the linear guess
-            out = cls(mu_lin, mu_lin, b_lin, max(Imed, 1e-8), I_max=float(np.max(I)))
-            out.fit_info = {"status": -1, "message": "least squares failed from every start",
-                            "success": False, "cost": np.nan, "chi2": np.nan,
-                            "dof": I.size - 4, "nfev": 0}
-            return out
-        p = best.x
-        out = cls(*p, I_max=float(np.max(I)))
-        chi2 = 2.0 * best.cost
-        dof = I.size - 4
-        cov = _covariance(best.jac)
-        if sigma is None or not absolute_sigma:
-            cov = cov * (chi2 / dof if dof > 0 else np.inf)
-        out.cov = cov
-        out.stderr = dict(zip(PARAM_NAMES, np.sqrt(np.clip(np.diag(cov), 0, None)).tolist()))
-        out.fit_info = {"status": int(best.status), "message": str(best.message),
-                        "success": bool(best.success), "cost": float(best.cost),
-                        "chi2": float(chi2), "dof": int(dof), "nfev": int(best.nfev)}
-        loose = [(k, v, e) for k, v, e in zip(PARAM_NAMES, p, (out.stderr[k] for k in PARAM_NAMES))
-                 if not np.isfinite(e) or e >= abs(v)]
-        if loose:
-            warnings.warn(
-                "Eq. 5 fit: " + ", ".join(f"{k} = {v:.3g} ± {e:.2g}" for k, v, e in loose)
-                + f" {'is' if len(loose) == 1 else 'are'} not determined by these {I.size} points "
-                "(standard error at least the value): the fitted curve over the points is, "
-                f"{'this parameter is' if len(loose) == 1 else 'these parameters are'} not; compare "
-                "laws by mu_loc(I) over the points, not by this value", UndeterminedParameterWarning,
-                stacklevel=2)
-        rng = out.non_monotonic_range()
-        if rng is not None:
-            warnings.warn(
-                f"fitted mu_loc(I) is not monotonic: it decreases for {rng[0]:.3g} <= I < {rng[1]:.3g} "
-                f"(mu0 = {out.mu0:.4g} < mu_s = {out.mu_s:.4g} and b*C < mu_s - mu0); "
-                "the inverse takes the increasing branch", NonMonotonicRheologyWarning, stacklevel=2)
-        return out
+        return best
 
 
 class LinearRheology(LocalRheology):
@@ -454,3 +427,59 @@ def _covariance(J):
     if s[0] == 0 or np.any(s <= np.finfo(float).eps * max(J.shape) * s[0]):
         return np.full((J.shape[1], J.shape[1]), np.inf)
     return (VT.T / s ** 2) @ VT
+
+
+def _starts(I, mu, w, p0):
+    """The starts of the Eq. 5 fit: ``p0`` (if given) and six guesses about the weighted
+    straight line through the points, with ``C`` a tenth, one and ten times the median
+    ``I``.  Returns (the starts, (the line's ``mu_s`` and ``b``, the median ``I``))."""
+    lin = np.polyfit(I, mu, 1, w=w)
+    b_lin = max(float(lin[0]), 1e-3)
+    mu_lin = max(float(lin[1]), 0.0)
+    Imed = float(np.median(I[I > 0])) if np.any(I > 0) else 1e-2
+    guesses = []
+    if p0 is not None:
+        guesses.append(np.clip(np.asarray(p0, float), 1e-12, None))
+    for Cg in (0.1 * Imed, Imed, 10 * Imed):
+        for dmu in (-0.5, 0.5):
+            spread = dmu * max(np.ptp(mu), 1e-3) * 0.5
+            guesses.append(np.array([max(mu_lin + spread, 0.0), mu_lin, b_lin, max(Cg, 1e-8)]))
+    return guesses, (mu_lin, b_lin, Imed)
+
+
+def _record_fit(out, best, n, rescale):
+    """Fill ``cov``, ``stderr`` and ``fit_info`` of the law ``out`` from the least-squares
+    result ``best`` on ``n`` points; ``rescale``: the covariance scaled by the reduced
+    chi-squared (no ``sigma``, or ``absolute_sigma=False``)."""
+    chi2 = 2.0 * best.cost
+    dof = n - 4
+    cov = _covariance(best.jac)
+    if rescale:
+        cov = cov * (chi2 / dof if dof > 0 else np.inf)
+    out.cov = cov
+    out.stderr = dict(zip(PARAM_NAMES, np.sqrt(np.clip(np.diag(cov), 0, None)).tolist()))
+    out.fit_info = {"status": int(best.status), "message": str(best.message),
+                    "success": bool(best.success), "cost": float(best.cost),
+                    "chi2": float(chi2), "dof": int(dof), "nfev": int(best.nfev)}
+
+
+def _warn_about_fit(out, p, n):
+    """The warnings of :meth:`LocalRheology.fit` on its result ``out`` (parameters ``p``, from
+    ``n`` points): parameters the points do not determine, a law that is not monotonic.
+    ``stacklevel=3``: they name the line that called ``fit``."""
+    loose = [(k, v, e) for k, v, e in zip(PARAM_NAMES, p, (out.stderr[k] for k in PARAM_NAMES))
+             if not np.isfinite(e) or e >= abs(v)]
+    if loose:
+        warnings.warn(
+            "Eq. 5 fit: " + ", ".join(f"{k} = {v:.3g} ± {e:.2g}" for k, v, e in loose)
+            + f" {'is' if len(loose) == 1 else 'are'} not determined by these {n} points "
+            "(standard error at least the value): the fitted curve over the points is, "
+            f"{'this parameter is' if len(loose) == 1 else 'these parameters are'} not; compare "
+            "laws by mu_loc(I) over the points, not by this value", UndeterminedParameterWarning,
+            stacklevel=3)
+    rng = out.non_monotonic_range()
+    if rng is not None:
+        warnings.warn(
+            f"fitted mu_loc(I) is not monotonic: it decreases for {rng[0]:.3g} <= I < {rng[1]:.3g} "
+            f"(mu0 = {out.mu0:.4g} < mu_s = {out.mu_s:.4g} and b*C < mu_s - mu0); "
+            "the inverse takes the increasing branch", NonMonotonicRheologyWarning, stacklevel=3)
