@@ -10,8 +10,9 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "ngf"
-#: the packages (folders of src/ngf) held to the rule; others join as they are split
-PACKAGES = ("continuum",)
+#: the packages (folders of src/ngf) and modules held to the rule; others join as they are split
+PACKAGES = ("continuum", "calibrate.py", "rheology.py", "prediction.py", "published.py", "material.py",
+            "campaign/spec.py", "commands", "report")
 MAX_LINES = 60
 MAX_POSITIONAL = 8
 
@@ -38,7 +39,8 @@ def offenders(path):
 
 @pytest.mark.parametrize("package", PACKAGES)
 def test_functions_of_one_purpose(package):
-    files = sorted((SRC / package).rglob("*.py"))
+    where = SRC / package
+    files = [where] if where.is_file() else sorted(where.rglob("*.py"))
     assert files
     bad = [o for f in files for o in offenders(f)]
     assert not bad, (f"functions over {MAX_LINES} lines or {MAX_POSITIONAL} positional parameters "

@@ -71,6 +71,7 @@ from ngf.measure.blocks import rebin
 from ngf.measure.bulk import Z_FLOOR
 from ngf.measure.radial import shear_rate_signed, wall_stress_blocks
 from ngf.measure.stationarity import steady_summary
+from ngf.published import I_WINDOW
 
 __all__ = ["fit_A", "CalibrationResult", "FitStatus", "objective", "assess", "THRESHOLDS", "profile_of_run",
            "point_of_run", "planar_point", "annular_profile"]
@@ -343,7 +344,7 @@ def _interval(A, boots, level, method, n_units):
     return (A * math.exp(-half), A * math.exp(half))
 
 
-def fit_A(rheology, profiles, I_range=(5e-4, 5e-2), bc="dirichlet", *, A_bounds=(0.05, 5.0),
+def fit_A(rheology, profiles, I_range=I_WINDOW, bc="dirichlet", *, A_bounds=(0.05, 5.0),
           n_scan=25, n_boot=200, level=0.95, seed=0, weighted=False, d=1.0, P=1.0, m=1.0, n=None,
           xatol=1e-5, interval_method="t"):
     """Fit the nonlocal amplitude A to DEM annular profiles (see module notes).

@@ -79,6 +79,18 @@ def rebound_zeta(e):
     return brentq(f, 0.0, hi, xtol=1e-14, rtol=1e-14)
 
 
+#: the time step Δt/τ_c of a run by default (the paper's τ_c/100) ...
+DT_FRACTION = 0.01
+#: ... and the range it may take: (0, 0.2] (a collision resolved in at least 5 steps)
+DT_FRACTION_RANGE = (0.0, 0.2)
+
+
+def check_dt_fraction(value, name="dt_fraction"):
+    """``value`` as a time step Δt/τ_c, checked against :data:`DT_FRACTION_RANGE`
+    (ParameterError naming ``name``: every entry point that takes a time step checks it here)."""
+    return check_number(name, value, *DT_FRACTION_RANGE, lo_open=True)
+
+
 @dataclass(frozen=True)
 class Material:
     """Grain properties (SPEC §2). Every default is the paper's value.
@@ -161,9 +173,9 @@ class Material:
             w2 = self.kn / m_eff
         return math.pi / math.sqrt(w2)
 
-    def time_step(self, dt_fraction=0.01):
+    def time_step(self, dt_fraction=DT_FRACTION):
         """Δt = dt_fraction · τ_c (default τ_c/100)."""
-        check_number("dt_fraction", dt_fraction, 0.0, 0.2, lo_open=True)
+        check_dt_fraction(dt_fraction)
         return dt_fraction * self.contact_time
 
     def as_attrs(self, prefix="material_"):

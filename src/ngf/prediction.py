@@ -56,11 +56,11 @@ from ngf.rheology import LocalRheology
 #: the geometries NGF predicts here
 GEOMETRIES = ("annular", "gravity-shear", "chute")
 #: the default top of the scored I (the top of the calibration window, SPEC §8)
-I_MAX = 5e-2
+I_MAX = published.I_WINDOW[1]
 #: the points scored lie at least this far [d] from the walls' surfaces (as the calibration's)
 WALL_MARGIN = 2.0
 #: a chute flows when its largest resolved I is at least this (the calibration window's bottom)
-FLOW_I = 5e-4
+FLOW_I = published.I_WINDOW[0]
 
 
 # -- constants ---------------------------------------------------------------------------------

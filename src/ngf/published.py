@@ -9,7 +9,12 @@ from __future__ import annotations
 from ngf.errors import ParameterError
 from ngf.rheology import LocalRheology
 
-__all__ = ["table2", "MU_SURF_VALUES", "record", "local_rheology", "nonlocal_amplitude"]
+__all__ = ["table2", "MU_SURF_VALUES", "I_WINDOW", "record", "local_rheology", "nonlocal_amplitude"]
+
+#: the paper's calibration window of the inertial number, I in [5·10⁻⁴, 5·10⁻²] (SPEC §8): the
+#: points A is fitted on, and the default of every I range in ngf (``calibration.I_range``,
+#: ``fit_A``, ``ngf fit A --i-range``, the windows shaded in the figures)
+I_WINDOW = (5e-4, 5e-2)
 
 _TABLE2 = (
     # mu_surf, A,    mu_s,  mu0,   b,    C

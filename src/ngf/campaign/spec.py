@@ -53,20 +53,23 @@ raises :class:`ngf.errors.ParameterError` naming the key and what is allowed.
 from __future__ import annotations
 
 import copy
+import inspect
 import json
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 
-from ngf.calibrate import fit_A  # noqa: F401  (an import check: a campaign that could not be calibrated fails here)
-from ngf.dem import CELLS
+from ngf.calibrate import fit_A
+from ngf.dem import CELLS, AnnularCell, ChuteCell, GravityShearCell, PlanarCell
+from ngf.dem import run as engine_run
 from ngf.dem.cells.annular import TABLE1
-from ngf.dem.cells.protocol import check_start_material, start_path
+from ngf.dem.cells.protocol import Protocol, check_start_material, start_path
 from ngf.errors import ParameterError, check_choice, check_number
-from ngf.material import Material
+from ngf.material import Material, check_dt_fraction
 from ngf.measure.bulk import STRESS
+from ngf.published import I_WINDOW
 
 PRESETS = ("quick", "study", "paper")
 #: the shortest inner-wall arc of Table 1's sectors [d] (R = 25 and 50: 2π·25/4 = 39.3)
@@ -78,37 +81,50 @@ MIN_TABLE1_ARC = 2 * math.pi * 25.0 / 4
 OPTIONAL = {"sector", "dt_fraction", "predict"}
 #: ... and in the prediction cells' tables, mu_surf (absent: every material's cell)
 CELL_OPTIONAL = OPTIONAL | {"mu_surf"}
-CAMPAIGN_KEYS = {"name": (str, "campaign"), "seed": (int, 0), "integrator": (str, "verlet"),
-                 "dt_fraction": (float, 0.01), "skin": (float, 0.3)}
-MATERIAL_KEYS = {"mu_surf": (float, None), "e": (float, 0.1), "kt_kn": (float, 0.5), "kn": (float, 1.0e4),
-                 "polydispersity": (float, 0.2), "damping": (str, "restitution")}
-PLANAR_KEYS = {"V": ("floats0", None), "gap": (float, 50.0), "width": (float, 50.0),
-               "travel_steady": (float, 100.0), "travel_average": (float, 200.0),
-               "n_snapshots": (int, 400), "n_blocks": (int, 8), "exclude": (float, 5.0),
-               "t_min": (float, 0.0), "steady": (str, "fixed"), "travel_max": (float, 3000.0),
-               "start": (str, "loose"), "dt_fraction": (float, None)}
-ANNULAR_KEYS = {"R": (float, None), "sector": (float, None), "V": (float, 2.5), "Ro_factor": (float, 3.0),
-                "travel_steady": (float, 100.0), "travel_average": (float, 200.0),
-                "n_snapshots": (int, 400), "n_blocks": (int, 8), "steady": (str, "fixed"),
-                "travel_max": (float, 3000.0), "start": (str, "loose"), "dt_fraction": (float, None),
-                "predict": (bool, None)}
-#: the protocol keys of every cell table, and their defaults for the prediction cells (the
-#: windows the prediction study measured steady: validation/prediction/README.md)
+#: the TOML types of the dataclass fields' annotations
+_TYPES = {"float": float, "int": int, "str": str, "bool": bool}
+
+
+def _keys(cls, names):
+    """The TOML keys ``names`` (space-separated) of a table whose values are fields of the
+    dataclass ``cls``: key -> (type, default), both the field's, so that each default is
+    written once, where the cell or the material declares it."""
+    f = {x.name: x for x in fields(cls)}
+    return {n: (_TYPES[f[n].type], f[n].default) for n in names.split()}
+
+
+#: the engine's defaults of a run (the signature of ngf.dem.run)
+_RUN = {k: v.default for k, v in inspect.signature(engine_run).parameters.items()}
+CAMPAIGN_KEYS = {"name": (str, "campaign"), "seed": (int, _RUN["seed"]), "integrator": (str, _RUN["integrator"]),
+                 "dt_fraction": (float, _RUN["dt_fraction"]), "skin": (float, _RUN["skin"])}
+MATERIAL_KEYS = {"mu_surf": (float, None), **_keys(Material, "e kt_kn kn polydispersity damping")}
+PLANAR_KEYS = {"V": ("floats0", None),
+               **_keys(PlanarCell, "gap width travel_steady travel_average n_snapshots n_blocks exclude"),
+               "t_min": (float, 0.0), **_keys(PlanarCell, "steady travel_max start"), "dt_fraction": (float, None)}
+ANNULAR_KEYS = {"R": (float, None),
+                **_keys(AnnularCell, "sector V Ro_factor travel_steady travel_average n_snapshots n_blocks "
+                                     "steady travel_max start"),
+                "dt_fraction": (float, None), "predict": (bool, None)}
+#: the protocol keys of the prediction cells' tables, with the campaign's defaults where they
+#: are not the cell's: the windows the prediction study measured steady
+#: (validation/prediction/README.md)
 _PROTOCOL = {"n_snapshots": (int, 1200), "n_blocks": (int, 12), "steady": (str, "test"),
-             "travel_max": (float, 3000.0), "start": (str, "loose"), "dt_fraction": (float, None)}
-GRAVITY_SHEAR_KEYS = {"V": (float, 1.0), "gap": (float, 60.0), "width": (float, 20.0), "weight": (float, 1.0),
+             **_keys(Protocol, "travel_max start"), "dt_fraction": (float, None)}
+GRAVITY_SHEAR_KEYS = {**_keys(GravityShearCell, "V gap width weight"),
                       "travel_steady": (float, 400.0), "travel_average": (float, 600.0), **_PROTOCOL,
                       "mu_surf": (float, None)}
-CHUTE_KEYS = {"W": (float, None), "length": (float, 20.0), "mu_w": (float, None),
-              "travel_steady": (float, 200.0), "travel_average": (float, 200.0),
-              **_PROTOCOL, "n_snapshots": (int, 400), "n_blocks": (int, 8), "travel_max": (float, 2000.0),
+CHUTE_KEYS = {"W": (float, None), **_keys(ChuteCell, "length"), "mu_w": (float, None),
+              **_keys(ChuteCell, "travel_steady travel_average"), **_PROTOCOL,
+              **_keys(ChuteCell, "n_snapshots n_blocks"), "travel_max": (float, 2000.0),
               "mu_surf": (float, None)}
-PREDICTION_KEYS = {"constants": (str, "campaign"), "bc": (str, "dirichlet"), "i_max": (float, 5e-2),
+PREDICTION_KEYS = {"constants": (str, "campaign"), "bc": (str, "dirichlet"), "i_max": (float, I_WINDOW[1]),
                    "i_min": (float, 0.0), "pressure": (str, "statics")}
 #: the prediction cells: section -> (cell kind, the keys that pick one of its runs in an override)
 PREDICTION_CELLS = {"gravity_shear": ("gravity-shear", ("V",)), "chute": ("chute", ("W",))}
-CALIBRATION_KEYS = {"I_range": ("floats", [5e-4, 5e-2]), "bc": (str, "dirichlet"), "n_boot": (int, 200),
-                    "A_bounds": ("floats", [0.05, 5.0]), "stress": (str, "contact"),
+#: the calibration's defaults (the signature of ngf.calibrate.fit_A)
+_FIT = {k: v.default for k, v in inspect.signature(fit_A).parameters.items()}
+CALIBRATION_KEYS = {"I_range": ("floats", list(_FIT["I_range"])), "bc": (str, _FIT["bc"]), "n_boot": (int, _FIT["n_boot"]),
+                    "A_bounds": ("floats", list(_FIT["A_bounds"])), "stress": (str, "contact"),
                     "average": (str, "area"), "transients": ("floats0", []),
                     "transient_window": (float, 200.0), "batches": (int, 0), "interval": (str, "bootstrap")}
 #: the ways the calibration makes A's interval: calibration.interval -> fit_A's interval_method
@@ -360,17 +376,30 @@ class Campaign:
 
     def validate(self):
         """Build every object once, so range errors surface before anything runs."""
+        self._check_run_settings()
+        for m in self.materials:
+            Material(**m)
+        self._check_overrides()
+        self._check_prediction_cells()
+        self._check_runs()
+        self._check_calibration()
+        self._check_prediction()
+
+    def _check_run_settings(self):
+        """The run-wide settings, and the time step any cell table sets for its own runs."""
         check_choice("campaign.integrator", self.campaign["integrator"], ("verlet", "gear3"))
-        check_number("campaign.dt_fraction", self.campaign["dt_fraction"], 0.0, 0.2, lo_open=True)
+        check_dt_fraction(self.campaign["dt_fraction"], "campaign.dt_fraction")
         tables = [("planar", self.planar)] + [(f"annular[{i}]", a) for i, a in enumerate(self.annular)]
         tables += [(f"{sec}[{i}]", t) for sec in PREDICTION_CELLS for i, t in enumerate(getattr(self, sec))]
         for where, t in tables:
             if t.get("dt_fraction") is not None:
-                check_number(f"{where}.dt_fraction", t["dt_fraction"], 0.0, 0.2, lo_open=True)
+                check_dt_fraction(t["dt_fraction"], f"{where}.dt_fraction")
         check_number("campaign.skin", self.campaign["skin"], 0.0, 2.0, lo_open=True)
         check_number("campaign.seed", self.campaign["seed"], 0, 2**63 - 1, integer=True)
-        for m in self.materials:
-            Material(**m)
+        check_number("planar.t_min", self.planar["t_min"], 0.0, 1e7)
+
+    def _check_overrides(self):
+        """Each [[override]] names a material, and a velocity or radius, of the campaign."""
         mus = [m["mu_surf"] for m in self.materials]
         for i, o in enumerate(self.overrides):
             if o["mu_surf"] not in mus:
@@ -381,7 +410,7 @@ class Campaign:
                 raise ParameterError(f"override[{i}].V = {o['V']!r}: not one of planar.V or this material's "
                                      f"extra_V ({', '.join(f'{v:g}' for v in Vs)})")
             if "dt_fraction" in o:
-                check_number(f"override[{i}].dt_fraction", o["dt_fraction"], 0.0, 0.2, lo_open=True)
+                check_dt_fraction(o["dt_fraction"], f"override[{i}].dt_fraction")
             for j, V in enumerate(o.get(EXTRA_V, [])):
                 check_number(f"override[{i}].{EXTRA_V}[{j}]", V, 0.0, None, lo_open=True)
                 before = _extra_V(self.overrides[:i], o["mu_surf"]) + o[EXTRA_V][:j]
@@ -392,6 +421,10 @@ class Campaign:
             if o["cell"] == "annular" and "R" in o and o["R"] not in Rs:
                 raise ParameterError(f"override[{i}].R = {o['R']!r}: not the R of an [[annular]] table "
                                      f"({', '.join(f'{R:g}' for R in Rs) or 'there are none'})")
+
+    def _check_prediction_cells(self):
+        """The prediction cells' materials, and the overrides that name a prediction cell."""
+        mus = [m["mu_surf"] for m in self.materials]
         for sec in PREDICTION_CELLS:
             for i, t in enumerate(getattr(self, sec)):
                 if t.get("mu_surf") is not None and t["mu_surf"] not in mus:
@@ -407,6 +440,9 @@ class Campaign:
                 if key in o and o[key] not in have:
                     raise ParameterError(f"override[{i}].{key} = {o[key]!r}: not the {key} of a [[{sec}]] table "
                                          f"({', '.join(f'{v:g}' for v in have)})")
+
+    def _check_runs(self):
+        """Every run's cell and start, built once; no run made twice."""
         seen = {}
         for run in self.runs():
             cell = CELLS[run["kind"]](**run["cell"])
@@ -417,21 +453,27 @@ class Campaign:
                                      f"{seen[key]} and another table (or an override) make the same run twice; "
                                      "give each table its own parameters")
             seen[key] = ", ".join(f"{k} = {v!r}" for k, v in run["cell"].items() if k in ("V", "R", "W", "mu_w"))
-        check_number("planar.t_min", self.planar["t_min"], 0.0, 1e7)
-        lo, hi = (self.calibration["I_range"] + [None, None])[:2]
-        if len(self.calibration["I_range"]) != 2 or not (0 < lo < hi):
-            raise ParameterError(f"calibration.I_range = {self.calibration['I_range']!r}: expected [low, high] with 0 < low < high")
-        check_choice("calibration.bc", self.calibration["bc"], ("dirichlet", "neumann"))
-        check_choice("calibration.stress", self.calibration["stress"], STRESS)
-        check_choice("calibration.average", self.calibration["average"], tuple(AVERAGES))
-        check_number("calibration.n_boot", self.calibration["n_boot"], 0, 100000, integer=True)
-        check_number("calibration.batches", self.calibration["batches"], 0, 100000, integer=True)
-        check_choice("calibration.interval", self.calibration.get("interval", "bootstrap"), tuple(INTERVALS))
-        check_number("calibration.transient_window", self.calibration["transient_window"], 0.0, 1e6, lo_open=True)
-        for i, T in enumerate(self.calibration["transients"]):
+
+    def _check_calibration(self):
+        """The [calibration] table, and the planar velocities the local fit needs."""
+        cal = self.calibration
+        lo, hi = (cal["I_range"] + [None, None])[:2]
+        if len(cal["I_range"]) != 2 or not (0 < lo < hi):
+            raise ParameterError(f"calibration.I_range = {cal['I_range']!r}: expected [low, high] with 0 < low < high")
+        check_choice("calibration.bc", cal["bc"], ("dirichlet", "neumann"))
+        check_choice("calibration.stress", cal["stress"], STRESS)
+        check_choice("calibration.average", cal["average"], tuple(AVERAGES))
+        check_number("calibration.n_boot", cal["n_boot"], 0, 100000, integer=True)
+        check_number("calibration.batches", cal["batches"], 0, 100000, integer=True)
+        check_choice("calibration.interval", cal.get("interval", CALIBRATION_KEYS["interval"][1]), tuple(INTERVALS))
+        check_number("calibration.transient_window", cal["transient_window"], 0.0, 1e6, lo_open=True)
+        for i, T in enumerate(cal["transients"]):
             check_number(f"calibration.transients[{i}]", T, 0.0, 1e6)
         if (self.calibrates or not self.predicts) and len(self.planar["V"]) < 4:
             raise ParameterError(f"planar.V = {self.planar['V']!r}: the local fit (Eq. 5, 4 parameters) needs at least 4 velocities")
+
+    def _check_prediction(self):
+        """The [prediction] settings, and where the prediction's constants come from."""
         pred = self.prediction_settings()
         check_choice("prediction.bc", pred["bc"], ("dirichlet", "neumann"))
         check_choice("prediction.pressure", pred["pressure"], ("statics", "measured"))

@@ -8,38 +8,50 @@ from ngf.errors import ParameterError
 
 
 def add_material_args(p):
+    from ngf.dem.cells.protocol import defaults
+    from ngf.material import Material
+
+    m = defaults(Material)
     g = p.add_argument_group("material")
-    g.add_argument("--mu-surf", type=float, default=0.4, help="surface friction μ_surf (default 0.4)")
-    g.add_argument("--e", type=float, default=0.1, help="restitution coefficient (default 0.1)")
-    g.add_argument("--damping", default="restitution",
+    g.add_argument("--mu-surf", type=float, default=m["mu_surf"], help="surface friction μ_surf")
+    g.add_argument("--e", type=float, default=m["e"], help="restitution coefficient")
+    g.add_argument("--damping", default=m["damping"],
                    help="normal damping: restitution (per pair, e of the unclamped spring-dashpot) | paper (one "
-                        "constant from the mean mass) | rebound (per pair, e of the clamped law) (default restitution)")
-    g.add_argument("--polydispersity", type=float, default=0.2, help="diameters in [1-p, 1+p] (default 0.2)")
+                        "constant from the mean mass) | rebound (per pair, e of the clamped law)")
+    g.add_argument("--polydispersity", type=float, default=m["polydispersity"], help="diameters in [1-p, 1+p]")
 
 
-def add_run_args(p, travel="wall travel [d]", defaults=(100.0, 200.0)):
-    """The run-control arguments; ``travel``: what the protocol's lengths are (the chute's are
-    times), ``defaults``: those of --travel-steady and --travel-average."""
+def add_run_args(p, cell, travel="wall travel [d]"):
+    """The run-control arguments, with the defaults of the dataclass ``cell`` (its
+    :class:`~ngf.dem.cells.protocol.Protocol` fields) and of :func:`ngf.dem.run`; ``travel``:
+    what the protocol's lengths are (the chute's are times).  (The parser reads them from
+    ``ngf.dem``, which ``ngf.cli`` has loaded already.)"""
+    import inspect
+
+    from ngf.dem import run
+    from ngf.dem.cells.protocol import defaults
+
+    d = defaults(cell)
+    r = {k: v.default for k, v in inspect.signature(run).parameters.items()}
     g = p.add_argument_group("run control")
-    g.add_argument("--travel-steady", type=float, default=defaults[0],
-                   help=f"{travel} before measuring (default {defaults[0]:g})")
-    g.add_argument("--travel-average", type=float, default=defaults[1],
-                   help=f"{travel} of the averaging window (default {defaults[1]:g})")
-    g.add_argument("--n-snapshots", type=int, default=400, help="snapshots in the window (default 400)")
-    g.add_argument("--n-blocks", type=int, default=8, help="blocks for error bars (default 8)")
-    g.add_argument("--steady", default="fixed",
-                   help="fixed (default: the window starts after --travel-steady) | test (then go on by half "
+    g.add_argument("--travel-steady", type=float, default=d["travel_steady"], help=f"{travel} before measuring")
+    g.add_argument("--travel-average", type=float, default=d["travel_average"],
+                   help=f"{travel} of the averaging window")
+    g.add_argument("--n-snapshots", type=int, default=d["n_snapshots"], help="snapshots in the window")
+    g.add_argument("--n-blocks", type=int, default=d["n_blocks"], help="blocks for error bars")
+    g.add_argument("--steady", default=d["steady"],
+                   help="fixed (the window starts after --travel-steady) | test (then go on by half "
                         "a window while the window fails its stationarity test, up to --travel-max)")
-    g.add_argument("--travel-max", type=float, default=3000.0,
-                   help=f"with --steady test: the most {travel} of the run (default 3000)")
-    g.add_argument("--start", default="loose",
-                   help="loose (default: the paper's random start) | a run or state file of the same cell "
+    g.add_argument("--travel-max", type=float, default=d["travel_max"],
+                   help=f"with --steady test: the most {travel} of the run")
+    g.add_argument("--start", default=d["start"],
+                   help="loose (the paper's random start) | a run or state file of the same cell "
                         "to start from its final configuration (ngf:NAME for a state shipped with ngf, "
                         "e.g. ngf:annular_R25_musurf0.4)")
-    g.add_argument("--seed", type=int, default=0, help="random seed of the start (default 0)")
-    g.add_argument("--integrator", default="verlet", help="verlet | gear3 (default verlet)")
-    g.add_argument("--dt-fraction", type=float, default=0.01, help="Δt/τ_c (default 0.01)")
-    g.add_argument("--skin", type=float, default=0.3, help="Verlet-list skin [d] (default 0.3)")
+    g.add_argument("--seed", type=int, default=r["seed"], help="random seed of the start")
+    g.add_argument("--integrator", default=r["integrator"], help="verlet | gear3")
+    g.add_argument("--dt-fraction", type=float, default=r["dt_fraction"], help="Δt/τ_c")
+    g.add_argument("--skin", type=float, default=r["skin"], help="Verlet-list skin [d]")
     g.add_argument("--out", required=True, help="output NetCDF file")
     add_output_flags(g)
     g.add_argument("--resume", action="store_true",

@@ -6,50 +6,57 @@ from ngf.commands.common import (add_material_args, add_run_args, check_out, emi
 
 
 def register(sub):
+    # (the defaults are the cells' own: ngf.dem is loaded already by ngf.cli)
+    from ngf.dem import AnnularCell, ChuteCell, GravityShearCell, PlanarCell
+    from ngf.dem.cells.protocol import defaults
+
     p = sub.add_parser("dem", help="run the DEM in a shear cell")
     cells = p.add_subparsers(dest="cell", metavar="CELL", parser_class=type(p))
     pl = cells.add_parser("planar", help="planar shear cell: periodic in x, rough walls, the top one at pressure P_w")
-    pl.add_argument("--wall-speed", "--V", dest="V", type=float, default=0.5,
-                    help="speed of the top wall [d sqrt(P_w/m)] (default 0.5)")
-    pl.add_argument("--gap", type=float, default=50.0, help="gap between the walls [d] (default 50)")
-    pl.add_argument("--width", type=float, default=50.0, help="cell length along the flow [d] (default 50)")
-    pl.add_argument("--exclude", type=float, default=5.0, help="distance next to each wall left out of the bulk [d] (default 5)")
+    d = defaults(PlanarCell)
+    pl.add_argument("--wall-speed", "--V", dest="V", type=float, default=d["V"],
+                    help="speed of the top wall [d sqrt(P_w/m)]")
+    pl.add_argument("--gap", type=float, default=d["gap"], help="gap between the walls [d]")
+    pl.add_argument("--width", type=float, default=d["width"], help="cell length along the flow [d]")
+    pl.add_argument("--exclude", type=float, default=d["exclude"], help="distance next to each wall left out of the bulk [d]")
     add_material_args(pl)
-    add_run_args(pl)
+    add_run_args(pl, PlanarCell)
     pl.set_defaults(func=run_planar)
     an = cells.add_parser("annular", help="annular shear cell: a periodic sector, rotating inner wall, outer wall at P_w")
-    an.add_argument("--radius", "--R", dest="R", type=float, default=25.0,
-                    help="inner wall radius [d] (the paper's Table 1: 25, 50, 100; default 25)")
+    d = defaults(AnnularCell)
+    an.add_argument("--radius", "--R", dest="R", type=float, default=d["R"],
+                    help="inner wall radius [d] (the paper's Table 1: 25, 50, 100)")
     an.add_argument("--sector", type=float, default=None,
                     help="sector Θ/2π (default: Table 1's for R = 25, 50, 100)")
-    an.add_argument("--wall-speed", "--V", dest="V", type=float, default=2.5,
-                    help="tangential speed of the inner wall [d sqrt(P_w/m)] (default 2.5)")
-    an.add_argument("--ro-factor", "--Ro-factor", dest="Ro_factor", type=float, default=3.0,
-                    help="initial R_o / R (default 3)")
+    an.add_argument("--wall-speed", "--V", dest="V", type=float, default=d["V"],
+                    help="tangential speed of the inner wall [d sqrt(P_w/m)]")
+    an.add_argument("--ro-factor", "--Ro-factor", dest="Ro_factor", type=float, default=d["Ro_factor"],
+                    help="initial R_o / R")
     add_material_args(an)
-    add_run_args(an)
+    add_run_args(an, AnnularCell)
     an.set_defaults(func=run_annular)
     gs = cells.add_parser("gravity-shear", help="planar shear under gravity: the planar cell with a body force "
                           "towards the fixed wall (uniform shear stress, pressure growing with depth)")
-    gs.add_argument("--wall-speed", "--V", dest="V", type=float, default=1.0,
-                    help="speed of the top wall [d sqrt(P_w/m)] (default 1)")
-    gs.add_argument("--gap", type=float, default=60.0, help="gap between the walls [d] (default 60)")
-    gs.add_argument("--width", type=float, default=20.0, help="cell length along the flow [d] (default 20)")
-    gs.add_argument("--weight", type=float, default=1.0,
-                    help="the layer's weight per unit length in units of P_w: the bottom wall carries P_w + weight "
-                         "(default 1)")
+    d = defaults(GravityShearCell)
+    gs.add_argument("--wall-speed", "--V", dest="V", type=float, default=d["V"],
+                    help="speed of the top wall [d sqrt(P_w/m)]")
+    gs.add_argument("--gap", type=float, default=d["gap"], help="gap between the walls [d]")
+    gs.add_argument("--width", type=float, default=d["width"], help="cell length along the flow [d]")
+    gs.add_argument("--weight", type=float, default=d["weight"],
+                    help="the layer's weight per unit length in units of P_w: the bottom wall carries P_w + weight")
     add_material_args(gs)
-    add_run_args(gs)
+    add_run_args(gs, GravityShearCell)
     gs.set_defaults(func=run_gravity_shear)
     ch = cells.add_parser("chute", help="vertical chute: two fixed rough walls, gravity along them, one wall held "
                           "at P_w (the travel options are times: the chute has no moving wall)")
-    ch.add_argument("--chute-width", "--W", dest="W", type=float, default=40.0,
-                    help="distance between the walls' surfaces [d] (default 40)")
-    ch.add_argument("--length", type=float, default=20.0, help="period along the flow [d] (default 20)")
-    ch.add_argument("--mu-wall", dest="mu_w", type=float, default=0.35,
-                    help="the walls' stress ratio tau_w/P_w that gravity imposes (default 0.35)")
+    d = defaults(ChuteCell)
+    ch.add_argument("--chute-width", "--W", dest="W", type=float, default=d["W"],
+                    help="distance between the walls' surfaces [d]")
+    ch.add_argument("--length", type=float, default=d["length"], help="period along the flow [d]")
+    ch.add_argument("--mu-wall", dest="mu_w", type=float, default=d["mu_w"],
+                    help="the walls' stress ratio tau_w/P_w that gravity imposes")
     add_material_args(ch)
-    add_run_args(ch, travel="time [sqrt(m/P_w)]", defaults=(200.0, 200.0))
+    add_run_args(ch, ChuteCell, travel="time [sqrt(m/P_w)]")
     ch.set_defaults(func=run_chute)
     p.set_defaults(func=lambda a: p.print_help() or 2)
 

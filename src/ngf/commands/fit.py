@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ngf.commands.common import add_output_flags
 from ngf.errors import ParameterError
+from ngf.published import I_WINDOW
 
 
 def register(sub):
@@ -20,8 +21,8 @@ def register(sub):
     a = fs.add_parser("A", help="annular runs -> the nonlocal amplitude A with its interval and verdict")
     a.add_argument("runs", nargs="+", help="annular run files (.nc)")
     a.add_argument("--local", required=True, help="the JSON file of `ngf fit local --out` (mu_s, mu0, b, C)")
-    a.add_argument("--i-range", "--I-range", dest="I_range", type=float, nargs=2, default=(5e-4, 5e-2),
-                   help="window of the inertial number I fitted (default 5e-4 5e-2)")
+    a.add_argument("--i-range", "--I-range", dest="I_range", type=float, nargs=2, default=I_WINDOW,
+                   help="window of the inertial number I fitted")
     a.add_argument("--bc", default="dirichlet", help="fluidity wall condition: dirichlet | neumann (default dirichlet)")
     a.add_argument("--n-boot", type=int, default=200, help="bootstrap replicates (default 200)")
     a.add_argument("--interval", default="bootstrap",

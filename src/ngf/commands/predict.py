@@ -38,9 +38,9 @@ from pathlib import Path
 from ngf.commands.common import add_output_flags
 from ngf.errors import ParameterError, check_choice, check_number
 from ngf.prediction import GEOMETRIES, I_MAX
+from ngf.published import I_WINDOW
 
 COLUMNS = ("r", "mu", "g", "g_loc", "I", "v")
-I_WINDOW = (5e-4, 5e-2)  # the paper's calibration window (shaded in mu_I.png)
 COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
 
 

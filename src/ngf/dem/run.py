@@ -44,6 +44,7 @@ from ngf.dem.pairs import list_forces
 from ngf.dem.walls import wall_loads
 from ngf.dem.workshare import counters
 from ngf.errors import ParameterError, check_choice, check_number
+from ngf.material import DT_FRACTION, check_dt_fraction
 from ngf.measure import stationarity as measure_stationarity   # called through the module: a patch of it reaches the run
 
 DEFAULT_SKIN = 0.3
@@ -136,7 +137,7 @@ class Simulation:
     This object is what the run loop, the tests and the benchmarks drive.
     """
 
-    def __init__(self, cell, material, seed=0, integrator="verlet", dt_fraction=0.01,
+    def __init__(self, cell, material, seed=0, integrator="verlet", dt_fraction=DT_FRACTION,
                  skin=DEFAULT_SKIN, state=None, walls=None, gravity=None, threads=1,
                  sort=None, block_grains=BLOCK_GRAINS, compact=None):
         """``threads``: an int, or "auto" (one thread for small cells, every core for large
@@ -151,7 +152,7 @@ class Simulation:
         """
         check_choice("integrator", integrator, tuple(INTEGRATORS))
         self.skin = check_number("skin", skin, 0.0, 2.0, lo_open=True)
-        self.dt_fraction = check_number("dt_fraction", dt_fraction, 0.0, 0.2, lo_open=True)
+        self.dt_fraction = check_dt_fraction(dt_fraction)
         self.seed = check_number("seed", seed, 0, 2**63 - 1, integer=True)
         cell.check_engine(material, self.skin)
         self.cell = cell
@@ -357,7 +358,7 @@ def schedule(cell, dt):
             "window_start": n_steady, "extend_steps": extend_blocks * block_steps, "n_max": n_max}
 
 
-def run(cell, material, seed=0, integrator="verlet", dt_fraction=0.01, skin=DEFAULT_SKIN,
+def run(cell, material, seed=0, integrator="verlet", dt_fraction=DT_FRACTION, skin=DEFAULT_SKIN,
         progress=False, sim=None, threads=1, checkpoint=None, checkpoint_every=60.0, resume=False,
         control=None, dump=None):
     """Run the whole protocol (SPEC §5) and return an ``xarray.Dataset``.

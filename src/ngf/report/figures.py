@@ -13,7 +13,7 @@ from ngf.campaign.analysis import local_law
 from ngf.continuum import solve_annular
 from ngf.errors import ParameterError, check_number
 from ngf.io import atomic_path
-from ngf.published import local_rheology, table2
+from ngf.published import I_WINDOW, local_rheology, table2
 
 #: formats every figure is written in (png always: the HTML report embeds it)
 FORMATS = ("png",)
@@ -106,7 +106,7 @@ def planar_mu_I(results, path):
     _save(fig, path)
 
 
-def ngf_vs_dem(res, data, path, I_range=(5e-4, 5e-2)):
+def ngf_vs_dem(res, data, path, I_range=I_WINDOW):
     """Fig. 5: NGF μ–I curves of the annuli with the calibrated A against the DEM points,
     and below it the residuals ln I_DEM − ln I_NGF of the fitted points against μ.
 

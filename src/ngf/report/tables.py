@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from ngf.published import I_WINDOW
 from ngf.rheology import LocalRheology
 
 PARAMS = ("A", "mu_s", "mu0", "b", "C")
@@ -14,7 +15,7 @@ PARAMS = ("A", "mu_s", "mu0", "b", "C")
 #: paper's value lies inside our interval)
 AGREE = {"mu_s": 0.01, "mu0": 0.01, "b": 0.15, "A": 0.15}
 #: the calibration window of I (SPEC §7), over which the local laws are compared as curves
-WINDOW = (5e-4, 5e-2)
+WINDOW = I_WINDOW
 
 
 def law_gap(local, paper, window=WINDOW, n=200):

@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 import numba as nb
 import numpy as np
 
-from ngf.dem.cells.protocol import check_protocol, check_start_material, load_start, warm_state
+from ngf.dem.cells.protocol import Protocol, check_protocol, check_start_material, load_start, warm_state
 from ngf.dem.contact import GEOM_ANNULAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
 from ngf.dem.walls import N_W, N_WP, W_ANGLE, W_P2, W_RO, WP_D, WP_GP, WP_L, WP_PW, WP_R, WP_VW
@@ -27,7 +27,7 @@ TABLE1 = {25.0: 1 / 4, 50.0: 1 / 8, 100.0: 1 / 12}
 
 
 @dataclass(frozen=True)
-class AnnularCell:
+class AnnularCell(Protocol):
     """Annular shear cell and its protocol.  Defaults are the paper's.
 
     Parameters
@@ -40,34 +40,22 @@ class AnnularCell:
         Dimensionless tangential speed of the inner wall (default 2.5).
     Ro_factor : float
         Initial outer radius R_o = Ro_factor · R (default 3).
-    travel_steady, travel_average, n_snapshots, n_blocks, gp, P_w, packing,
-    grow_fraction, grow_time : as for :class:`ngf.dem.PlanarCell`
-        (travel is that of the inner wall).
     dr : float
         Radial grid spacing of the profiles [d].
     smooth : float
         Width of the central moving average of the profiles [d] (default d).
-    steady, travel_max, start : as for :class:`ngf.dem.PlanarCell` (the travel of the inner wall)
+    travel_steady, travel_average, n_snapshots, n_blocks, gp, P_w, packing, grow_fraction,
+    grow_time, steady, travel_max, start
+        The protocol (keyword-only): :class:`~ngf.dem.cells.protocol.Protocol` (travel is that
+        of the inner wall).
     """
 
     R: float = 25.0
     sector: float = None
     V: float = 2.5
     Ro_factor: float = 3.0
-    travel_steady: float = 100.0
-    travel_average: float = 200.0
-    n_snapshots: int = 400
-    n_blocks: int = 8
-    gp: float = 0.1
-    P_w: float = 1.0
-    packing: float = 0.8
-    grow_fraction: float = 0.75
-    grow_time: float = 5.0
     dr: float = 0.1
     smooth: float = 1.0
-    steady: str = "fixed"
-    travel_max: float = 3000.0
-    start: str = "loose"
 
     kind = "annular"
     geom = GEOM_ANNULAR
@@ -87,11 +75,6 @@ class AnnularCell:
         c("sector", 0.0, 0.25, lo_open=True)
         c("V", 0.0, 100.0, lo_open=True)
         c("Ro_factor", 1.2, 100.0)
-        c("gp", 0.0, 1e3, lo_open=True)
-        c("P_w", 0.0, 1e6, lo_open=True)
-        c("packing", 0.1, 0.85)
-        c("grow_fraction", 0.3, 1.0)
-        c("grow_time", 0.0, 1e6)
         c("dr", 0.001, 1.0)
         c("smooth", 0.0, 10.0)
         check_protocol(self, self.R * self.theta)     # grains turn at most with the wall, V/R

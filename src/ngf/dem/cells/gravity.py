@@ -34,12 +34,12 @@ grain would not (:meth:`ChuteCell.check_flow`).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from ngf.dem.cells.planar import WALL_RADIUS, PlanarCell, PlanarWalls, check_walls
-from ngf.dem.cells.protocol import check_protocol
+from ngf.dem.cells.protocol import Protocol, check_protocol
 from ngf.dem.health import NumericalError
 from ngf.errors import check_number
 
@@ -97,7 +97,7 @@ class GravityShearCell(PlanarCell):
 
 
 @dataclass(frozen=True)
-class ChuteCell(PlanarWalls):
+class ChuteCell(PlanarWalls, Protocol):
     """The vertical chute (see the module notes): two fixed rough walls a distance ``W`` apart,
     gravity along the periodic direction x, the top wall held at P_w normal to itself.
 
@@ -110,28 +110,19 @@ class ChuteCell(PlanarWalls):
     mu_w : float
         The walls' stress ratio τ_w / P_w that gravity imposes (≥ 0; 0: no gravity):
         ``g = 2 mu_w P_w length / M``.
-    travel_steady, travel_average, travel_max : float
-        The protocol's lengths as times [sqrt(m/P_w)] (the clock speed is 1: module notes).
-    n_snapshots, n_blocks, gp, P_w, packing, grow_fraction, grow_time, dy, steady, start
+    dy : float
         As for :class:`~ngf.dem.cells.planar.PlanarCell`.
+    travel_steady, travel_average, n_snapshots, n_blocks, gp, P_w, packing, grow_fraction,
+    grow_time, steady, travel_max, start
+        The protocol (keyword-only): :class:`~ngf.dem.cells.protocol.Protocol`, its lengths as
+        times [sqrt(m/P_w)] (the clock speed is 1: module notes); ``travel_steady`` 200 by default.
     """
 
     W: float = 40.0
     length: float = 20.0
     mu_w: float = 0.35
-    travel_steady: float = 200.0
-    travel_average: float = 200.0
-    n_snapshots: int = 400
-    n_blocks: int = 8
-    gp: float = 0.1
-    P_w: float = 1.0
-    packing: float = 0.8
-    grow_fraction: float = 0.75
-    grow_time: float = 5.0
     dy: float = 0.1
-    steady: str = "fixed"
-    travel_max: float = 3000.0
-    start: str = "loose"
+    travel_steady: float = field(default=200.0, kw_only=True)
 
     kind = "chute"
     SIZE_KEYS = ("length", "W")

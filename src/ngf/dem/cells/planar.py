@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ngf.dem.cells.protocol import check_protocol, check_start_material, load_start, warm_state
+from ngf.dem.cells.protocol import Protocol, check_protocol, check_start_material, load_start, warm_state
 from ngf.dem.contact import GEOM_PLANAR
 from ngf.dem.state import State, grain_diameters, place_without_overlap
 from ngf.dem.walls import N_W, N_WP, W_F2Y, W_TOP_X, W_TOP_Y, WP_D, WP_GP, WP_L, WP_PW, WP_VW
@@ -25,17 +25,9 @@ WALL_RADIUS = 1.0
 
 
 def check_walls(cell):
-    """Validate the fields of the walls and the loose start that every cell between two parallel
-    walls has (a frozen dataclass; values set in place)."""
-    def c(name, *a, **k):
-        object.__setattr__(cell, name, check_number(name, getattr(cell, name), *a, **k))
-
-    c("gp", 0.0, 1e3, lo_open=True)
-    c("P_w", 0.0, 1e6, lo_open=True)
-    c("packing", 0.1, 0.85)
-    c("grow_fraction", 0.3, 1.0)
-    c("grow_time", 0.0, 1e6)
-    c("dy", 0.001, 1.0)
+    """Validate the field that every cell between two parallel walls has beside its
+    :class:`~ngf.dem.cells.protocol.Protocol` (a frozen dataclass; values set in place)."""
+    object.__setattr__(cell, "dy", check_number("dy", cell.dy, 0.001, 1.0))
 
 
 class PlanarWalls:
@@ -186,7 +178,7 @@ class PlanarWalls:
 
 
 @dataclass(frozen=True)
-class PlanarCell(PlanarWalls):
+class PlanarCell(PlanarWalls, Protocol):
     """Planar shear cell and its protocol.  Defaults are the paper's.
 
     Parameters
@@ -195,55 +187,20 @@ class PlanarCell(PlanarWalls):
         Dimensionless wall velocity V = (V_w/d) sqrt(m/P_w), in (0, 100].
     gap, width : float
         Gap between the walls' tangent lines and cell length along x [d].
-    travel_steady : float
-        Wall travel [d] before measuring (steady state), ≥ 0.
-    travel_average : float
-        Wall travel [d] over which snapshots are taken, > 0.
-    n_snapshots, n_blocks : int
-        Snapshots evenly spread over ``travel_average``, grouped in blocks for errors.
     exclude : float
         Distance [d] next to each wall surface left out of the bulk averages.
-    gp : float
-        Pressure-control damping g_p / sqrt(m k_n).
-    packing : float
-        Packing fraction of the flowing grains at the initial gap.
-    grow_fraction : float
-        Initial grain radii are this fraction of their final size (loose random
-        start); radii grow to full size over ``grow_time``.
-    grow_time : float
-        Duration of the growth [sqrt(m/P_w)], capped at a quarter of the transient.
     dy : float
         Grid spacing of the profiles across the gap [d].
-    steady : {"fixed", "test"}
-        ``"fixed"``: the window starts after ``travel_steady`` (the paper's protocol);
-        ``"test"``: the transient is then extended by half a window at a time while the
-        window fails the stationarity test (:func:`ngf.measure.stationarity`).
-    travel_max : float
-        With ``steady = "test"``: the most wall travel [d] of the whole run (the cap).
-    start : str
-        ``"loose"`` (the paper's random start, grown while sheared) or the path of a run or
-        state file of the same cell to start from its final configuration (a warm start:
-        no growth; ``ngf:NAME`` for a state shipped with ngf; see
-        :mod:`ngf.dem.cells.protocol`).
+    travel_steady, travel_average, n_snapshots, n_blocks, gp, P_w, packing, grow_fraction,
+    grow_time, steady, travel_max, start
+        The protocol (keyword-only): :class:`~ngf.dem.cells.protocol.Protocol`.
     """
 
     V: float = 0.5
     gap: float = 50.0
     width: float = 50.0
-    travel_steady: float = 100.0
-    travel_average: float = 200.0
-    n_snapshots: int = 400
-    n_blocks: int = 8
     exclude: float = 5.0
-    gp: float = 0.1
-    P_w: float = 1.0
-    packing: float = 0.8
-    grow_fraction: float = 0.75
-    grow_time: float = 5.0
     dy: float = 0.1
-    steady: str = "fixed"
-    travel_max: float = 3000.0
-    start: str = "loose"
 
     kind = "planar"
 

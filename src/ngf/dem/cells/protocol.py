@@ -1,4 +1,5 @@
-"""The checks of the run protocol that both shear cells share (SPEC §5).
+"""The run protocol every shear cell shares (SPEC §5): its fields (:class:`Protocol`, the
+base of every cell's dataclass) and their checks.
 
 ``start``: ``"loose"`` (the paper's: grains at random, grown to full size while sheared) or
 a warm start from the final configuration of a run or state file of the same cell and
@@ -12,14 +13,70 @@ a window at a time while the window fails the stationarity test of
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
+
 from ngf.dem.state import State
 from ngf.errors import ParameterError, check_choice, check_number
 
 STEADY = ("fixed", "test")
 
 
+@dataclass(frozen=True, kw_only=True)
+class Protocol:
+    """The fields of the run protocol and of the loose start that every cell has (its base
+    class; keyword-only, after the cell's own fields).  Defaults are the paper's.
+
+    travel_steady : float
+        Wall travel [d] before measuring (steady state), ≥ 0.
+    travel_average : float
+        Wall travel [d] over which snapshots are taken, > 0.
+    n_snapshots, n_blocks : int
+        Snapshots evenly spread over ``travel_average``, grouped in blocks for errors.
+    gp : float
+        Pressure-control damping g_p / sqrt(m k_n).
+    P_w : float
+        The pressure the pressure-controlled wall holds [the unit of stress].
+    packing : float
+        Packing fraction of the flowing grains at the loose start.
+    grow_fraction : float
+        Initial grain radii are this fraction of their final size (loose random start);
+        radii grow to full size over ``grow_time``.
+    grow_time : float
+        Duration of the growth [sqrt(m/P_w)], capped at a quarter of the transient.
+    steady : {"fixed", "test"}
+        ``"fixed"``: the window starts after ``travel_steady`` (the paper's protocol);
+        ``"test"``: the transient is then extended by half a window at a time while the
+        window fails the stationarity test (:func:`ngf.measure.stationarity`).
+    travel_max : float
+        With ``steady = "test"``: the most wall travel [d] of the whole run (the cap).
+    start : str
+        ``"loose"`` (the paper's random start, grown while sheared) or the path of a run or
+        state file of the same cell to start from its final configuration (a warm start:
+        no growth; ``ngf:NAME`` for a state shipped with ngf).
+    """
+
+    travel_steady: float = 100.0
+    travel_average: float = 200.0
+    n_snapshots: int = 400
+    n_blocks: int = 8
+    gp: float = 0.1
+    P_w: float = 1.0
+    packing: float = 0.8
+    grow_fraction: float = 0.75
+    grow_time: float = 5.0
+    steady: str = "fixed"
+    travel_max: float = 3000.0
+    start: str = "loose"
+
+
+def defaults(cls):
+    """``{field: default}`` of a dataclass (a cell, :class:`Protocol`, a material): the one
+    place the campaign schema and the command line take their defaults from."""
+    return {f.name: f.default for f in fields(cls)}
+
+
 def check_protocol(cell, period):
-    """Validate the protocol fields of ``cell`` (a frozen dataclass; fields set in place).
+    """Validate the :class:`Protocol` fields of ``cell`` (a frozen dataclass; fields set in place).
 
     ``period`` [d]: the shortest length of the periodic direction the wall moves along
     (the planar width, the inner arc of the sector): the mean flow is measured from the
@@ -29,6 +86,11 @@ def check_protocol(cell, period):
     def c(name, *a, **k):
         object.__setattr__(cell, name, check_number(name, getattr(cell, name), *a, **k))
 
+    c("gp", 0.0, 1e3, lo_open=True)
+    c("P_w", 0.0, 1e6, lo_open=True)
+    c("packing", 0.1, 0.85)
+    c("grow_fraction", 0.3, 1.0)
+    c("grow_time", 0.0, 1e6)
     c("travel_steady", 0.0, 1e7)
     c("travel_average", 0.0, 1e7, lo_open=True)
     c("n_snapshots", 2, 10**6, integer=True)
