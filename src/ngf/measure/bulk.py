@@ -41,7 +41,7 @@ def _bulk_mask(y, lo, hi):
     return (y >= lo) & (y <= hi)
 
 
-def block_bulk(y, vx, sxx, sxy, syy, phi, y_lo, y_hi, average="area"):
+def block_bulk(y, vx, sxx, sxy, syy, phi, y_lo, y_hi, *, average="area"):
     """Bulk values of one block of profiles (1-D arrays on the grid y).
 
     Besides the derived ``mu, I, gamma_dot`` of the block alone, returns the linear ones
@@ -138,31 +138,11 @@ def planar_bulk(ds, exclude=None, stress="contact", average="area", flow="disp",
         return _bulk_dataset(planar_bulk(ds, exclude, stress, average, flow))
     if exclude is None:
         exclude = float(ds.attrs["cell_exclude"])
-    y = ds["y"].values
-    r_wall = float(ds.attrs.get("cell_wall_radius", 1.0))
     check_choice("average", average, AVERAGE)
     check_choice("flow", flow, FLOWS)
     vname = "v_x_disp" if flow == "disp" and "v_x_disp" in ds else "v_x"
-    sxx, sxy, syy = stress_fields(ds, ("xx", "xy", "yy"), stress)
-    blocks, area = [], []
-    for b in range(ds.sizes["block"]):
-        y_top = float(ds["block_wall_y"].values[b])
-        lo = r_wall + exclude                 # bottom wall centres at y = 0
-        hi = y_top - r_wall - exclude
-        args = (y, ds[vname].values[b], sxx[b], sxy[b], syy[b], ds["phi"].values[b], lo, hi)
-        blocks.append(block_bulk(*args, average))
-        area.append(blocks[-1] if average == "area" else block_bulk(*args, "area"))
-    lin = {k: np.array([b[k] for b in area]) for k in ("slope", "sigma_xy", "P", "phi")}
-
-    def window(sel):
-        m = {k: float(np.mean(v[sel])) for k, v in lin.items()}
-        if average == "grains":          # the window's stress over the window's packing fraction
-            m["P"] /= m["phi"]
-            m["sigma_xy"] /= m["phi"]
-        return {"mu": abs(m["sigma_xy"]) / m["P"], "I": abs(m["slope"]) / np.sqrt(m["P"]),
-                "P": m["P"], "tau": abs(m["sigma_xy"]), "gamma_dot": abs(m["slope"]), "phi": m["phi"],
-                "slope": m["slope"]}
-
+    blocks, lin = _planar_blocks(ds, exclude, stress, average, vname)
+    window = _window_values(lin, average)
     nb = len(blocks)
     full = window(np.arange(nb))
     err = jackknife(window, nb)
@@ -173,6 +153,41 @@ def planar_bulk(ds, exclude=None, stress="contact", average="area", flow="disp",
     out["I_floor"] = float(Z_FLOOR * err["slope"] / np.sqrt(full["P"]))
     out["blocks"] = blocks
     return out
+
+
+def _planar_blocks(ds, exclude, stress, average, vname):
+    """The bulk values of each block of a planar run (:func:`block_bulk`, the bulk ``exclude``
+    diameters from each wall surface, the velocity ``vname``), and the per-unit-area linear
+    ones the window means are taken of: ``slope, sigma_xy, P, phi`` (arrays over the blocks)."""
+    y = ds["y"].values
+    r_wall = float(ds.attrs.get("cell_wall_radius", 1.0))
+    sxx, sxy, syy = stress_fields(ds, ("xx", "xy", "yy"), stress)
+    blocks, area = [], []
+    for b in range(ds.sizes["block"]):
+        y_top = float(ds["block_wall_y"].values[b])
+        lo = r_wall + exclude                 # bottom wall centres at y = 0
+        hi = y_top - r_wall - exclude
+        args = (y, ds[vname].values[b], sxx[b], sxy[b], syy[b], ds["phi"].values[b], lo, hi)
+        blocks.append(block_bulk(*args, average=average))
+        area.append(blocks[-1] if average == "area" else block_bulk(*args, average="area"))
+    lin = {k: np.array([b[k] for b in area]) for k in ("slope", "sigma_xy", "P", "phi")}
+    return blocks, lin
+
+
+def _window_values(lin, average):
+    """``window(sel)``: the window values (``mu, I, P, tau, gamma_dot, phi, slope``) from the
+    means of the linear block values ``lin`` over the blocks ``sel`` (an index array); with
+    ``average="grains"`` the window's stress over the window's packing fraction."""
+    def window(sel):
+        m = {k: float(np.mean(v[sel])) for k, v in lin.items()}
+        if average == "grains":          # the window's stress over the window's packing fraction
+            m["P"] /= m["phi"]
+            m["sigma_xy"] /= m["phi"]
+        return {"mu": abs(m["sigma_xy"]) / m["P"], "I": abs(m["slope"]) / np.sqrt(m["P"]),
+                "P": m["P"], "tau": abs(m["sigma_xy"]), "gamma_dot": abs(m["slope"]), "phi": m["phi"],
+                "slope": m["slope"]}
+
+    return window
 
 
 def _bulk_dataset(b):
