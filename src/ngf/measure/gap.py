@@ -79,7 +79,7 @@ def gap_profiles(ds, smooth=1.0, stress="contact", average="area", flow="disp", 
 
     out = {"y": y[keep]}
     out.update(window_profiles(linear, derive, keep, ("sigma_xx", "sigma_xy", "sigma_yy", "P"),
-                               average == "grains", ("v_x", "sigma_xy", "P"), n_boot, seed))
+                               average == "grains", ("v_x", "sigma_xy", "P"), n_boot=n_boot, seed=seed))
     out["flow"] = vname
     out.update(gap_summary(ds))
     return out

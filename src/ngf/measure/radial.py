@@ -122,7 +122,7 @@ def radial_profiles(ds, smooth=None, stress="contact", average="area", flow="dis
 
     out = {"r": r[keep]}
     out.update(window_profiles(linear, derive, keep, ("sigma_rr", "sigma_tt", "sigma_rt", "P"),
-                               average == "grains", ("v_theta", "sigma_rt", "P"), n_boot, seed))
+                               average == "grains", ("v_theta", "sigma_rt", "P"), n_boot=n_boot, seed=seed))
     out["flow"] = vname
     out.update(annular_summary(ds))
     return out

@@ -26,7 +26,7 @@ def per_grain_area(fields, stress_keys):
     return out
 
 
-def window_profiles(linear, derive, keep, stress_keys, grains, block_keys, n_boot=0, seed=0):
+def window_profiles(linear, derive, keep, stress_keys, grains, block_keys, *, n_boot=0, seed=0):
     """Window profiles, errors, noise floor, per-block and bootstrap profiles.
 
     Parameters
@@ -56,7 +56,18 @@ def window_profiles(linear, derive, keep, stress_keys, grains, block_keys, n_boo
     ``creep_resolved`` (I finite and above its floor), the per-block and bootstrap profiles.
     """
     nb = next(iter(linear.values())).shape[0]
+    profiles = _window_means(linear, derive, stress_keys, grains)
+    out = _window_and_errors(profiles, nb, keep)
+    out.update(_block_profiles(linear, derive, keep, stress_keys, grains, block_keys))
+    if n_boot > 0:
+        out.update(_bootstrap(profiles, nb, keep, n_boot, seed))
+    out["n_blocks"] = int(nb)
+    return out
 
+
+def _window_means(linear, derive, stress_keys, grains):
+    """``profiles(sel)``: every profile from the window means of ``linear`` over the blocks
+    ``sel`` (an index array), the derived ones (``derive``) only from those means."""
     def profiles(sel):
         """Every profile from the window means over the blocks ``sel`` (an index array)."""
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -66,6 +77,12 @@ def window_profiles(linear, derive, keep, stress_keys, grains, block_keys, n_boo
         m.update(derive(m))
         return m
 
+    return profiles
+
+
+def _window_and_errors(profiles, nb, keep):
+    """The window's profiles over all ``nb`` blocks and their ``<name>_err`` (delete-one-block
+    jackknife) on the ``keep`` points, the noise floor ``I_floor`` and ``creep_resolved``."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)     # all-NaN columns outside the packing
         full = profiles(np.arange(nb))
@@ -78,20 +95,30 @@ def window_profiles(linear, derive, keep, stress_keys, grains, block_keys, n_boo
     with np.errstate(invalid="ignore", divide="ignore"):
         out["I_floor"] = Z_FLOOR * out["shear_rate_err"] / np.sqrt(out["P"])
     out["creep_resolved"] = np.isfinite(out["I"]) & (out["I"] > out["I_floor"])
+    return out
+
+
+def _block_profiles(linear, derive, keep, stress_keys, grains, block_keys):
+    """``<name>_blocks``: the per-block profiles of the linear fields ``block_keys`` and of
+    ``mu`` and ``I`` (each block on its own), on the ``keep`` points."""
     blocks = per_grain_area(linear, stress_keys) if grains else linear
     with np.errstate(invalid="ignore", divide="ignore"):
         d = derive(blocks)
+    out = {}
     for k, f in [(k, blocks[k]) for k in block_keys] + [("mu", d["mu"]), ("I", d["I"])]:
         out[k + "_blocks"] = f[:, keep]
-    if n_boot > 0:
-        rng = np.random.default_rng(seed)
-        mb, ib = [], []
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            for _ in range(int(n_boot)):
-                p = profiles(rng.integers(0, nb, nb))
-                mb.append(p["mu"][keep])
-                ib.append(p["I"][keep])
-        out["mu_boot"], out["I_boot"] = np.array(mb), np.array(ib)
-    out["n_blocks"] = int(nb)
     return out
+
+
+def _bootstrap(profiles, nb, keep, n_boot, seed):
+    """``mu_boot, I_boot``: ``n_boot`` window profiles of μ and I (on the ``keep`` points) of
+    the ``nb`` blocks resampled with replacement (``numpy.random.default_rng(seed)``)."""
+    rng = np.random.default_rng(seed)
+    mb, ib = [], []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for _ in range(int(n_boot)):
+            p = profiles(rng.integers(0, nb, nb))
+            mb.append(p["mu"][keep])
+            ib.append(p["I"][keep])
+    return {"mu_boot": np.array(mb), "I_boot": np.array(ib)}
