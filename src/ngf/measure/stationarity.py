@@ -202,7 +202,7 @@ def _annular_series(ds, allb, tol):
     return series, tols
 
 
-def _creep_series(series, tols, tol, win, grid, coord, v, width, bands=CREEP_BANDS):
+def _creep_series(series, tols, tol, win, grid, coord, v, width, *, bands=CREEP_BANDS):
     """Add to ``series`` the creep flux of each band of ``bands``: the mean velocity per
     block over the points where the window's profile ``win`` (on ``win[coord]``) has its I in
     the band, above the noise floor; ``v`` the per-block velocity on the run's ``grid``,
@@ -248,7 +248,7 @@ def _gap_series(ds, allb, tol):
         with np.errstate(invalid="ignore"):
             series["flow_rate"] = np.nansum(np.where(np.isfinite(v[:, inside]), v[:, inside], 0.0), axis=1) * (y[1] - y[0])
         tols["flow_rate"] = tol["flow_rate"]
-    _creep_series(series, tols, tol, gap_profiles(ds), ds["y"].values, "y", v, 1.0, GAP_CREEP_BANDS)
+    _creep_series(series, tols, tol, gap_profiles(ds), ds["y"].values, "y", v, 1.0, bands=GAP_CREEP_BANDS)
     return series, tols
 
 
