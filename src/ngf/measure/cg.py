@@ -146,6 +146,23 @@ def arc(q, qi, R):
 
 
 # -- the loops, written once; compiled per geometry below -------------------------------------
+#: the loops compiled for each geometry by :func:`_geometry`, by the stem of their kernels' names
+_LOOPS = {}
+
+
+def _njit_per_geometry(stem):
+    """Register the decorated loop to be compiled as a numba kernel for each geometry: the
+    kernel ``<stem>_<geometry>``, the geometry's ``.<stem>`` (:func:`_geometry`, by
+    :func:`ngf._compile.specialise`, ``cache=True``), with the geometry's frame, step and
+    weight bound; the loop itself is returned as it is (it runs compiled only, as a kernel of
+    ``@nb.njit``: so its parameters are positional, the recorder passing them in order)."""
+    def register(f):
+        _LOOPS[stem] = f
+        return f
+
+    return register
+
+
 @nb.njit(cache=True, inline="always")
 def _project(txx, txy, tyy, ax, ay, fx, fy):
     """(T_aa, T_af, T_ff) of the symmetric tensor (txx, txy, tyy) in the frame (e_a, e_f)."""
@@ -155,6 +172,7 @@ def _project(txx, txy, tyy, ax, ay, fx, fy):
     return taa, taf, tff
 
 
+@_njit_per_geometry("sums")
 def _sums(grid, nf, x, y, rad, vx, vy, w, sig, mass, norm, rigid):
     """The profile sums (N_ROWS, len(grid)) of grains 0..nf-1 on the uniform ``grid``.
 
@@ -193,6 +211,7 @@ def _sums(grid, nf, x, y, rad, vx, vy, w, sig, mass, norm, rigid):
     return out
 
 
+@_njit_per_geometry("flow_sums")
 def _flow_sums(grid, nf, x, y, gid, px, py, rad, period, out):
     """Add one snapshot interval of the displacement flow to ``out`` (FLOW_ROWS, len(grid)).
 
@@ -217,10 +236,11 @@ def _flow_sums(grid, nf, x, y, gid, px, py, rad, period, out):
 
 
 def _geometry(name, frame, step, weight):
+    """The geometry ``name``: its parts and each loop of :data:`_LOOPS` compiled with them
+    (``.sums``, ``.flow_sums``: the kernels ``sums_<name>``, ``flow_sums_<name>``)."""
     parts = {"frame": frame, "step": step, "weight": weight}
-    return SimpleNamespace(name=name, frame=frame, step=step, weight=weight,
-                           sums=specialise(_sums, f"sums_{name}", **parts),
-                           flow_sums=specialise(_flow_sums, f"flow_sums_{name}", **parts))
+    loops = {stem: specialise(f, f"{stem}_{name}", **parts) for stem, f in _LOOPS.items()}
+    return SimpleNamespace(name=name, **parts, **loops)
 
 
 #: planar strips y = q with the chord weight; annular rings r = q with the ψ weight
