@@ -27,7 +27,7 @@ def make_cell(cell="planar", gap=50.0, width=50.0, R=100.0, V=None, grow_time=2.
     return AnnularCell(R=R, V=2.5 if V is None else V, grow_time=grow_time)
 
 
-def prepare(cell, material, seed=0, warmup=10.0, threads=1, skin=0.3, stages=20,
+def prepare(cell, material, *, seed=0, warmup=10.0, threads=1, skin=0.3, stages=20,
             integrator="verlet", sort=None):
     """A Simulation of ``cell`` in a dense sheared state (growth, then ``warmup`` of shear)."""
     sim = Simulation(cell, material, seed=seed, integrator=integrator, skin=skin,
@@ -57,7 +57,7 @@ def time_steps(sim, steps, repeats, settle=200):
     return figs
 
 
-def throughput(cell="planar", gap=50.0, width=50.0, R=100.0, V=None, mu_surf=0.4, steps=10000,
+def throughput(cell="planar", *, gap=50.0, width=50.0, R=100.0, V=None, mu_surf=0.4, steps=10000,
                repeats=3, warmup=10.0, integrators=("verlet", "gear3"), seed=0, threads=1,
                skin=0.3, grow_time=2.0):
     """Prepare a dense sheared cell, then time ``steps`` steps per integrator.
@@ -90,7 +90,7 @@ def throughput(cell="planar", gap=50.0, width=50.0, R=100.0, V=None, mu_surf=0.4
 
 
 def planar_throughput(gap=50.0, width=50.0, V=0.5, mu_surf=0.4, steps=10000, repeats=3,
-                      warmup=10.0, integrators=("verlet", "gear3"), seed=0, threads=1):
+                      warmup=10.0, integrators=("verlet", "gear3"), *, seed=0, threads=1):
     """:func:`throughput` of the planar cell (kept for existing callers)."""
     return throughput("planar", gap=gap, width=width, V=V, mu_surf=mu_surf, steps=steps,
                       repeats=repeats, warmup=warmup, integrators=integrators, seed=seed,
