@@ -12,7 +12,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "ngf"
 #: the packages (folders of src/ngf) and modules held to the rule; others join as they are split
 PACKAGES = ("continuum", "calibrate.py", "rheology.py", "prediction.py", "published.py", "material.py",
-            "campaign/spec.py", "commands", "report")
+            "campaign", "commands", "report", "measure", "benchmark.py")
 MAX_LINES = 60
 MAX_POSITIONAL = 8
 
