@@ -35,6 +35,7 @@ import os
 import signal
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from ngf._kernel_cache import cache_dir
@@ -53,6 +54,8 @@ STOP_GRACE = 20.0
 STATUS_EVERY = 2.0
 #: seconds between two progress lines where stderr is not a terminal (a log file)
 PROGRESS_EVERY = 60.0
+#: the attributes of a run file the campaign logs when the run is done
+RUN_INFO = ("n_grains", "steps", "wall_time_s", "grain_steps_per_s")
 
 
 def build(spec):
@@ -215,7 +218,7 @@ def execute(specs, folder, workers=None, scheduler=None, progress=True, rebalanc
         path = run_path(folder, specs[i])
         if ds is not None:
             write_dataset(ds, path)
-            info = {k: ds.attrs[k] for k in ("n_grains", "steps", "wall_time_s", "grain_steps_per_s")}
+            info = {k: ds.attrs[k] for k in RUN_INFO}
         done.append(i)
         results[i] = {"spec": specs[i], "path": str(path), "cached": False,
                       "wall_time": float(info.get("wall_time_s", float("nan")))}
@@ -230,7 +233,7 @@ def execute(specs, folder, workers=None, scheduler=None, progress=True, rebalanc
             _run_dask(specs, todo, connection, finish, bar, cost)
         else:
             workers = workers or min(len(todo), os.cpu_count() or 1)
-            _run_local(specs, todo, workers, folder, finish, bar, cost, rebalance)
+            _run_local(specs, todo, folder, finish, bar, cost, workers=workers, rebalance=rebalance)
     finally:
         bar.close()
     log.info("%d runs done in %.0f s", len(done), time.perf_counter() - t0)
@@ -342,21 +345,45 @@ def _watch_parent(parent):
     threading.Thread(target=watch, daemon=True).start()
 
 
-def _worker(spec, checkpoint, path, slot, threads, progress, totals, queue, parent):
-    """One run in a worker process: simulate, seal, write atomically, report to ``queue``."""
-    _watch_parent(parent)
+@dataclass(frozen=True)
+class _Job:
+    """One run for a worker process: its specification, checkpoint and run file, its slot in
+    the shared arrays, and the campaign process's pid (pickled to the worker under 'spawn')."""
+
+    spec: dict
+    checkpoint: str
+    path: str
+    slot: int
+    parent: int
+
+
+@dataclass(frozen=True, eq=False)
+class _Shared:
+    """What the campaign process shares with its workers: the arrays of threads, grain-steps
+    done and grain-steps in all, one slot per run (module notes), and the queue the workers
+    report to."""
+
+    threads: object
+    progress: object
+    totals: object
+    queue: object
+
+
+def _worker(job, shared):
+    """One run in a worker process (the target of its Process: a :class:`_Job` and the
+    :class:`_Shared`): simulate, seal, write atomically, report to ``shared.queue``."""
+    _watch_parent(job.parent)
     try:
-        ds = simulate(spec, checkpoint, threads=int(threads[slot]),
-                      control=SharedControl(slot, threads, progress, totals))
-        write_dataset(ds, path)
-        queue.put((slot, "ok", {k: ds.attrs[k] for k in ("n_grains", "steps", "wall_time_s",
-                                                          "grain_steps_per_s")}))
+        ds = simulate(job.spec, job.checkpoint, threads=int(shared.threads[job.slot]),
+                      control=SharedControl(job.slot, shared.threads, shared.progress, shared.totals))
+        write_dataset(ds, job.path)
+        shared.queue.put((job.slot, "ok", {k: ds.attrs[k] for k in RUN_INFO}))
     except KeyboardInterrupt as exc:
-        queue.put((slot, "stopped", str(exc)))
+        shared.queue.put((job.slot, "stopped", str(exc)))
     except BaseException as exc:            # noqa: BLE001 - reported to the campaign process
         import traceback
 
-        queue.put((slot, "error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+        shared.queue.put((job.slot, "error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
 
 
 def _death_hint(exitcode):
@@ -373,85 +400,146 @@ def _death_hint(exitcode):
             f"{cache_dir()} and run the same command again (finished runs are kept)")
 
 
-def _run_local(specs, todo, workers, folder, finish, bar, cost, rebalance):
-    import multiprocessing as mp
-    import queue as queue_mod
-
-    import numba
-
-    from ngf.dem.run import AUTO_THREADS_MIN_GRAINS, idle_cores     # read when called (module notes)
-
-    ctx = mp.get_context("spawn")
-    n = len(todo)
-    threads = ctx.Array("i", n, lock=False)
-    progress = ctx.Array("d", n, lock=False)
-    totals = ctx.Array("d", n, lock=False)
-    queue = ctx.Queue()
-    cores = idle_cores()
-    top = numba.config.NUMBA_NUM_THREADS
-    grains = {k: n_grains(specs[i]) for k, i in enumerate(todo)}
-    pending = list(range(n))                 # slots, longest first
-    running = {}                             # slot -> process
+def _run_local(specs, todo, folder, finish, bar, cost, *, workers, rebalance):
+    """Run ``todo`` (indices into ``specs``, longest first) in worker processes, at most
+    ``workers`` at a time; ``finish(i, info=...)`` for each run done.  A signal, a failed run or a
+    dead worker stops the others (:func:`_stop_workers`) and raises."""
+    runs = _LocalRuns(specs, todo, folder, finish, cost, workers=workers, rebalance=rebalance)
     status = _Status(folder, specs, todo)
     stop = _Stop()
     last = 0.0
     try:
-        while pending or running:
-            while pending and len(running) < workers:
-                k = pending.pop(0)
-                threads[k] = (threads_per_run(grains[k], workers, cores) if not rebalance else 1)
-                path = run_path(folder, specs[todo[k]])
-                p = ctx.Process(target=_worker, daemon=False, name=f"ngf-run-{path.stem}",
-                                args=(specs[todo[k]], _ckpt(folder, specs[todo[k]]), str(path), k,
-                                      threads, progress, totals, queue, os.getpid()))
-                p.start()
-                running[k] = p
-                log.info("started %s (pid %d)", path.name, p.pid)
+        while runs.pending or runs.running:
+            runs.start_waiting()
             if rebalance:
-                share = allocate({k: (max(totals[k] or cost[todo[k]], cost[todo[k]]) - progress[k],
-                                      grains[k] >= AUTO_THREADS_MIN_GRAINS) for k in running}, cores, top)
-                for k, t in share.items():
-                    if threads[k] != t:
-                        threads[k] = t
-                        log.info("%s now has %d thread%s", run_path(folder, specs[todo[k]]).name, t,
-                                 "" if t == 1 else "s")
-            def handle(msg):
-                k, what, info = msg
-                proc = running.pop(k, None)
-                if proc is not None:
-                    proc.join()
-                if what == "ok":
-                    finish(todo[k], info=info)
-                elif what == "stopped":
-                    raise KeyboardInterrupt(info)
-                else:
-                    raise RuntimeError(f"run {run_path(folder, specs[todo[k]]).name} failed: {info}")
-
-            try:
-                handle(queue.get(timeout=0.5))
-            except queue_mod.Empty:
-                pass
-            for k, proc in list(running.items()):
-                if k in running and not proc.is_alive():
-                    try:                      # a worker's last message arrives after it exits
-                        while k in running:
-                            handle(queue.get(timeout=2.0))
-                    except queue_mod.Empty:
-                        running.pop(k)
-                        raise RuntimeError(f"the worker of {run_path(folder, specs[todo[k]]).name} "
-                                           f"died (exit code {proc.exitcode}){_death_hint(proc.exitcode)}") from None
-            now = time.perf_counter()
-            bar.update({k: (progress[k], totals[k] or cost[todo[k]], cost[todo[k]]) for k in running})
-            if now - last >= STATUS_EVERY:
-                status.write({todo[k]: (running[k].pid, threads[k], progress[k], totals[k] or cost[todo[k]])
-                              for k in running})
-                last = now
+                runs.share_threads()
+            runs.collect()
+            last = runs.report(bar, status, last)
     except BaseException:
-        _stop_workers(running)
+        _stop_workers(runs.running)
         raise
     finally:
         stop.restore()
         status.close()
+
+
+class _LocalRuns:
+    """The runs of a local execution: the shared arrays and queue (:class:`_Shared`), the
+    slots waiting to start (``pending``, longest first) and the workers running (``running``,
+    slot -> process).  Slot ``k`` is the run ``specs[todo[k]]``."""
+
+    def __init__(self, specs, todo, folder, finish, cost, *, workers, rebalance):
+        import multiprocessing as mp
+
+        import numba
+
+        from ngf.dem.run import idle_cores     # read when called (module notes)
+
+        self.specs, self.todo, self.folder, self.finish, self.cost = specs, todo, folder, finish, cost
+        self.workers, self.rebalance = workers, rebalance
+        self.ctx = mp.get_context("spawn")
+        n = len(todo)
+        self.shared = _Shared(self.ctx.Array("i", n, lock=False), self.ctx.Array("d", n, lock=False),
+                              self.ctx.Array("d", n, lock=False), self.ctx.Queue())
+        self.threads, self.progress, self.totals = self.shared.threads, self.shared.progress, self.shared.totals
+        self.cores = idle_cores()
+        self.top = numba.config.NUMBA_NUM_THREADS
+        self.grains = {k: n_grains(specs[i]) for k, i in enumerate(todo)}
+        self.pending = list(range(n))
+        self.running = {}
+
+    def _spec(self, k):
+        """The run specification of slot ``k``."""
+        return self.specs[self.todo[k]]
+
+    def _name(self, k):
+        """The run file's name of slot ``k``."""
+        return run_path(self.folder, self._spec(k)).name
+
+    def _total(self, k):
+        """The grain-steps of slot ``k`` in all: as its run reports them, its estimate until then."""
+        return self.totals[k] or self.cost[self.todo[k]]
+
+    def start_waiting(self):
+        """Start the waiting runs, longest first, while fewer than ``workers`` run."""
+        while self.pending and len(self.running) < self.workers:
+            self._start(self.pending.pop(0))
+
+    def _start(self, k):
+        """Start the worker of slot ``k``: one thread until the next share (``rebalance``), else
+        its threads for good (:func:`threads_per_run`)."""
+        spec = self._spec(k)
+        self.threads[k] = (threads_per_run(self.grains[k], self.workers, self.cores) if not self.rebalance else 1)
+        path = run_path(self.folder, spec)
+        job = _Job(spec, _ckpt(self.folder, spec), str(path), k, os.getpid())
+        p = self.ctx.Process(target=_worker, daemon=False, name=f"ngf-run-{path.stem}", args=(job, self.shared))
+        p.start()
+        self.running[k] = p
+        log.info("started %s (pid %d)", path.name, p.pid)
+
+    def share_threads(self):
+        """Share the cores out among the running runs (:func:`allocate`, by the work each has
+        left); each takes its new count at its next event."""
+        from ngf.dem.run import AUTO_THREADS_MIN_GRAINS     # read when called (module notes)
+
+        share = allocate({k: (max(self._total(k), self.cost[self.todo[k]]) - self.progress[k],
+                              self.grains[k] >= AUTO_THREADS_MIN_GRAINS) for k in self.running},
+                         self.cores, self.top)
+        for k, t in share.items():
+            if self.threads[k] != t:
+                self.threads[k] = t
+                log.info("%s now has %d thread%s", self._name(k), t, "" if t == 1 else "s")
+
+    def collect(self):
+        """Take a worker's message (waiting half a second for one), then the last messages of
+        the workers that have exited (a worker's last message arrives after it exits)."""
+        import queue as queue_mod
+
+        try:
+            self._take(self.shared.queue.get(timeout=0.5))
+        except queue_mod.Empty:
+            pass
+        for k, proc in list(self.running.items()):
+            if k in self.running and not proc.is_alive():
+                self._last_words(k, proc)
+
+    def _last_words(self, k, proc):
+        """The messages of the workers, until that of slot ``k``, whose worker has exited;
+        RuntimeError (with what its exit code suggests) where none comes within 2 s: it died."""
+        import queue as queue_mod
+
+        try:
+            while k in self.running:
+                self._take(self.shared.queue.get(timeout=2.0))
+        except queue_mod.Empty:
+            self.running.pop(k)
+            raise RuntimeError(f"the worker of {self._name(k)} died (exit code {proc.exitcode})"
+                               f"{_death_hint(proc.exitcode)}") from None
+
+    def _take(self, msg):
+        """One worker's message ``(slot, what, info)``: its process is joined; a run done goes
+        to ``finish``, a stopped one raises KeyboardInterrupt, a failed one RuntimeError."""
+        k, what, info = msg
+        proc = self.running.pop(k, None)
+        if proc is not None:
+            proc.join()
+        if what == "ok":
+            self.finish(self.todo[k], info=info)
+        elif what == "stopped":
+            raise KeyboardInterrupt(info)
+        else:
+            raise RuntimeError(f"run {self._name(k)} failed: {info}")
+
+    def report(self, bar, status, last):
+        """The running runs' progress to the bar, and to ``status`` (status.json) where
+        ``STATUS_EVERY`` seconds have passed since ``last``; returns the time of its last write."""
+        now = time.perf_counter()
+        bar.update({k: (self.progress[k], self._total(k), self.cost[self.todo[k]]) for k in self.running})
+        if now - last < STATUS_EVERY:
+            return last
+        status.write({self.todo[k]: (p.pid, self.threads[k], self.progress[k], self._total(k))
+                      for k, p in self.running.items()})
+        return now
 
 
 def _stop_workers(running):
