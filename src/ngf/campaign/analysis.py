@@ -190,69 +190,107 @@ def analyse(campaign, folder):
     """
     specs = campaign.runs()
     results, extras = [], []
+    for mat in campaign.materials:
+        res, extra = _analyse_material(campaign, folder, mat, specs)
+        results.append(res)
+        extras.append(extra)
+    return results, extras
+
+
+def _analyse_material(campaign, folder, mat, specs):
+    """One material of :func:`analyse`: its runs measured, the local law, A and the checks of
+    both.  Returns (the JSON-ready result, the extras for the figures)."""
+    cal, seed = campaign.calibration, campaign.campaign["seed"]
+    planar, annular, profiles, radial = _measure_runs(campaign, folder, mat, specs)
+    loc, local = fit_local([p for p, _ in planar])
+    res = {"material": dict(mat), "mu_surf": mat["mu_surf"], "planar": [p for p, _ in planar],
+           "local": local, "annular": [a for a, _ in annular]}
+    A = _calibrate_A(res, loc, _usable(profiles), cal, seed)
+    if loc is not None and profiles:
+        res["spread"] = spread_about_local(loc, profiles, tuple(cal["I_range"]))
+        res["A_vs_transient"] = A_against_transient(loc, [ds for _, ds in annular], cal, seed)
+    res["planar_steady"] = all(p["steady"] for p in res["planar"])
+    res["paper"] = _paper(mat["mu_surf"])
+    return jsonable(res), {"local": loc, "A": A, "planar": planar, "annular": annular, "profiles": profiles,
+                           "radial": radial}
+
+
+def _measure_runs(campaign, folder, mat, specs):
+    """The calibration runs of material ``mat`` measured from their cached files: the planar
+    points (by V) and the annular summaries, each as (measure, run file), and the annuli's
+    profiles for A and radial profiles.  ParameterError if a run file is missing or corrupted."""
     cal = campaign.calibration
     avg_planar, avg_annular = AVERAGES[cal["average"]]
-    for mat in campaign.materials:
-        mine = [s for s in specs if s["material"] == mat and is_calibration(s)]
-        planar, annular, profiles, radial = [], [], [], []
-        # each annulus its own bootstrap stream (the same indices for all would correlate them)
-        seeds = iter(np.random.SeedSequence(campaign.campaign["seed"]).spawn(len(mine)))
-        for s in mine:
-            ds = load_verified(run_path(folder, s), s)
-            if ds is None:
-                raise ParameterError(f"run {run_path(folder, s).name} is missing or corrupted in "
-                                     f"{folder}: run `ngf reproduce` to (re)compute it")
-            if s["kind"] == "planar":
-                planar.append((planar_point(ds, cal["stress"], avg_planar), ds))
-            else:
-                prof, summ, pr = annular_profile(ds, cal["stress"], avg_annular, n_boot=boot_replicates(cal),
-                                                 seed=next(seeds), batches=cal["batches"])
-                annular.append((summ, ds))
-                profiles.append(prof)
-                radial.append(pr)
-        planar.sort(key=lambda t: t[0]["V"])
-        loc, local = fit_local([p for p, _ in planar])
-        res = {"material": dict(mat), "mu_surf": mat["mu_surf"], "planar": [p for p, _ in planar],
-               "local": local, "annular": [a for a, _ in annular]}
-        A = None
-        usable = [p for p in profiles if np.isfinite(p["mu_wall"]) and p["mu_wall"] > 0
-                  and np.isfinite(p["Ro"]) and np.sum(np.isfinite(p["I"]) & np.isfinite(p["mu"])) >= 3]
-        if loc is None:
-            res["A"] = {"status": "skipped", "message": "no local fit"}
-        elif not usable:
-            res["A"] = {"status": "skipped", "message": "no usable annular profile (S_w > 0 and 3 finite points)"}
+    mine = [s for s in specs if s["material"] == mat and is_calibration(s)]
+    planar, annular, profiles, radial = [], [], [], []
+    # each annulus its own bootstrap stream (the same indices for all would correlate them)
+    seeds = iter(np.random.SeedSequence(campaign.campaign["seed"]).spawn(len(mine)))
+    for s in mine:
+        ds = load_verified(run_path(folder, s), s)
+        if ds is None:
+            raise ParameterError(f"run {run_path(folder, s).name} is missing or corrupted in "
+                                 f"{folder}: run `ngf reproduce` to (re)compute it")
+        if s["kind"] == "planar":
+            planar.append((planar_point(ds, cal["stress"], avg_planar), ds))
         else:
-            try:
-                A = fit_A(loc, usable, I_range=tuple(cal["I_range"]), bc=cal["bc"],
-                          A_bounds=tuple(cal["A_bounds"]), n_boot=cal["n_boot"], seed=campaign.campaign["seed"],
-                          interval_method=interval_method(cal))
-            except ParameterError as exc:
-                res["A"] = {"status": "failed", "message": str(exc)}
-            else:
-                steady = [(f"the annulus R = {a['R']:g}", a["steady"]) for a in res["annular"]]
-                steady += [(f"the planar run V = {p['V']:g}", p["steady"]) for p in res["planar"]]
-                paper = _paper(mat["mu_surf"])
-                verdict = A.assess(steady=steady, A_ref=paper["A"] if paper else None)
-                res["A"] = {"A": A.A, "interval": list(A.interval), "objective": A.objective,
-                            "rms_log_I": A.rms_log_I, "status": int(A.status), "message": A.message,
-                            "n_points": int(A.n_points), "n_below_floor": list(A.n_below_floor),
-                            "n_boot": int(A.n_boot), "n_boot_failed": int(A.n_boot_failed),
-                            "per_geometry": [{k: p[k] for k in ("R", "n_points", "rms", "bias", "resolved")}
-                                             for p in A.per_profile],
-                            "verdict": verdict["verdict"], "reasons": verdict["reasons"],
-                            "summary": verdict["summary"]}
-                if not np.isfinite(A.A):
-                    A = None
-                if paper:
-                    res["A_paper_law"] = A_with_law(local_rheology_of(mat["mu_surf"]), usable, cal,
-                                                    campaign.campaign["seed"])
-        if loc is not None and profiles:
-            res["spread"] = spread_about_local(loc, profiles, tuple(cal["I_range"]))
-            res["A_vs_transient"] = A_against_transient(loc, [ds for _, ds in annular], cal,
-                                                        campaign.campaign["seed"])
-        res["planar_steady"] = all(p["steady"] for p in res["planar"])
-        res["paper"] = _paper(mat["mu_surf"])
-        results.append(jsonable(res))
-        extras.append({"local": loc, "A": A, "planar": planar, "annular": annular, "profiles": profiles,
-                       "radial": radial})
-    return results, extras
+            prof, summ, pr = annular_profile(ds, cal["stress"], avg_annular, n_boot=boot_replicates(cal),
+                                             seed=next(seeds), batches=cal["batches"])
+            annular.append((summ, ds))
+            profiles.append(prof)
+            radial.append(pr)
+    planar.sort(key=lambda t: t[0]["V"])
+    return planar, annular, profiles, radial
+
+
+def _usable(profiles):
+    """The annular profiles A is fitted to: S_w > 0, a finite outer radius, and at least 3
+    points with finite I and μ."""
+    return [p for p in profiles if np.isfinite(p["mu_wall"]) and p["mu_wall"] > 0
+            and np.isfinite(p["Ro"]) and np.sum(np.isfinite(p["I"]) & np.isfinite(p["mu"])) >= 3]
+
+
+def _calibrate_A(res, loc, usable, cal, seed):
+    """A of a material (:func:`ngf.calibrate.fit_A` on its usable profiles), into ``res``:
+    ``res["A"]`` (the fit and its verdict, or why there is none) and, for a friction of
+    Table 2, ``res["A_paper_law"]`` (:func:`A_with_law`).  ``res`` has the material's planar
+    points and annular summaries, whose stationarity the verdict weighs.  Returns the fit, or
+    None where there is none or its A is not finite."""
+    if loc is None:
+        res["A"] = {"status": "skipped", "message": "no local fit"}
+        return None
+    if not usable:
+        res["A"] = {"status": "skipped", "message": "no usable annular profile (S_w > 0 and 3 finite points)"}
+        return None
+    try:
+        A = fit_A(loc, usable, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
+                  n_boot=cal["n_boot"], seed=seed, interval_method=interval_method(cal))
+    except ParameterError as exc:
+        res["A"] = {"status": "failed", "message": str(exc)}
+        return None
+    paper = _paper(res["mu_surf"])
+    res["A"] = _A_entry(A, A.assess(steady=_steadiness(res), A_ref=paper["A"] if paper else None))
+    if paper:
+        res["A_paper_law"] = A_with_law(local_rheology_of(res["mu_surf"]), usable, cal, seed)
+    return A if np.isfinite(A.A) else None
+
+
+def _steadiness(res):
+    """(which run, whether it passed its stationarity test) for every calibration run of a
+    material's result, the annuli first: what :meth:`~ngf.calibrate.CalibrationResult.assess`
+    weighs."""
+    steady = [(f"the annulus R = {a['R']:g}", a["steady"]) for a in res["annular"]]
+    return steady + [(f"the planar run V = {p['V']:g}", p["steady"]) for p in res["planar"]]
+
+
+def _A_entry(A, verdict):
+    """The result's ``A`` of a fit of A (a :class:`~ngf.calibrate.CalibrationResult`) and its
+    assessment ``verdict``: the value, interval and quality of the fit, per geometry, and the
+    verdict in words."""
+    return {"A": A.A, "interval": list(A.interval), "objective": A.objective,
+            "rms_log_I": A.rms_log_I, "status": int(A.status), "message": A.message,
+            "n_points": int(A.n_points), "n_below_floor": list(A.n_below_floor),
+            "n_boot": int(A.n_boot), "n_boot_failed": int(A.n_boot_failed),
+            "per_geometry": [{k: p[k] for k in ("R", "n_points", "rms", "bias", "resolved")}
+                             for p in A.per_profile],
+            "verdict": verdict["verdict"], "reasons": verdict["reasons"],
+            "summary": verdict["summary"]}
