@@ -263,3 +263,30 @@ def test_a_bootstrap_replicate_is_the_fit_of_the_resampled_blocks():
                         "mu": p["mu_blocks"][k].mean(axis=0), "I": p["I_blocks"][k].mean(axis=0)})
         by_hand.append(fit_A(LOC, rep, n_boot=0, xatol=1e-4, **grid).A)
     assert res.n_boot_failed == 0 and res.bootstrap.tolist() == by_hand
+
+
+def test_calibration_result_json_round_trip():
+    """A CalibrationResult's record survives JSON (NaN as null) and reads back to the same
+    record, status as its FitStatus; a LocalRheology likewise."""
+    import json
+
+    from ngf.calibrate import CalibrationResult, FitStatus
+    from ngf.io import jsonable
+    from ngf.rheology import LocalRheology
+
+    res = CalibrationResult(A=0.7, interval=(0.6, float("nan")), objective=0.04, status=2, message="edge",
+                            n_points=12, n_below_floor=[1, 0],
+                            per_profile=[{"R": 25.0, "n_points": 7, "rms": 0.2, "bias": float("nan"),
+                                          "resolved": 1.0, "mu": np.zeros(7)}], n_boot=200, n_boot_failed=3)
+    assert res.status is FitStatus.EDGE and not res.success
+    d = json.loads(json.dumps(jsonable(res.to_dict())))
+    back = CalibrationResult.from_dict(d)
+    assert back.status is FitStatus.EDGE and back.n_boot_failed == 3 and np.isnan(back.interval[1])
+    assert json.dumps(jsonable(back.to_dict()), sort_keys=True) == json.dumps(jsonable(res.to_dict()), sort_keys=True)
+    assert d["status"] == 2 and d["per_geometry"] == [{"R": 25.0, "n_points": 7, "rms": 0.2, "bias": None,
+                                                       "resolved": 1.0}]
+    loc = LocalRheology(0.265, 0.27, 1.45, 0.025)
+    again = LocalRheology.from_dict(json.loads(json.dumps(loc.to_dict())))
+    assert again.params == loc.params
+    with pytest.raises(ParameterError, match="C: missing"):
+        LocalRheology.from_dict({"mu_s": 0.2, "mu0": 0.3, "b": 1.0})

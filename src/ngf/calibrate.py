@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import enum
 import math
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -105,6 +106,7 @@ class FitStatus(enum.IntEnum):
     NOT_CONVERGED = 4   #: the minimiser did not converge
 
 
+@dataclass(frozen=True, eq=False, repr=False)
 class CalibrationResult:
     """Outcome of :func:`fit_A`.
 
@@ -123,7 +125,7 @@ class CalibrationResult:
     message : str
         Explanation of ``status`` (and of failed bootstrap replicates).
     success : bool
-        ``status == 0``.
+        ``status == 0`` (a property).
     n_points : int
         DEM points used (all profiles).
     n_points_per_profile : list of int
@@ -149,10 +151,57 @@ class CalibrationResult:
     interval_method : str
     """
 
-    def __init__(self, **kw):
-        for k, v in kw.items():
-            setattr(self, k, v)
-        self.success = self.status == 0
+    A: float
+    interval: tuple
+    objective: float
+    status: FitStatus
+    message: str
+    n_points: int
+    n_points_per_profile: list = field(default_factory=list)
+    n_below_floor: list = field(default_factory=list)
+    per_profile: list = field(default_factory=list)
+    scan_A: np.ndarray = field(default_factory=lambda: np.array([]))
+    scan_objective: np.ndarray = field(default_factory=lambda: np.array([]))
+    bootstrap: np.ndarray = field(default_factory=lambda: np.array([]))
+    level: float = 0.95
+    n_boot: int = 0
+    n_boot_failed: int = 0
+    jackknife: list | None = None
+    interval_method: str = "t"
+
+    def __post_init__(self):
+        object.__setattr__(self, "status", FitStatus(int(self.status)))
+
+    @property
+    def success(self):
+        """``status == CONVERGED``."""
+        return self.status == FitStatus.CONVERGED
+
+    #: the per-geometry keys a result file keeps (the arrays stay out)
+    GEOMETRY_KEYS = ("R", "n_points", "rms", "bias", "resolved")
+
+    def to_dict(self):
+        """The result as a result file records it (JSON-ready scalars and lists; the scan,
+        the replicates and the per-geometry arrays stay out): ``A``, ``interval``,
+        ``objective``, ``rms_log_I``, ``status`` (its number), ``message``, ``n_points``,
+        ``n_below_floor``, ``n_boot``, ``n_boot_failed``, ``per_geometry``."""
+        return {"A": self.A, "interval": list(self.interval), "objective": self.objective,
+                "rms_log_I": self.rms_log_I, "status": int(self.status), "message": self.message,
+                "n_points": int(self.n_points), "n_below_floor": list(self.n_below_floor),
+                "n_boot": int(self.n_boot), "n_boot_failed": int(self.n_boot_failed),
+                "per_geometry": [{k: p[k] for k in self.GEOMETRY_KEYS} for p in self.per_profile]}
+
+    @classmethod
+    def from_dict(cls, d):
+        """A result from its :meth:`to_dict` (or a result file's ``A`` record; JSON's null
+        read as NaN): what the file keeps, the arrays empty."""
+        num = lambda v: math.nan if v is None else float(v)  # noqa: E731
+        return cls(A=num(d["A"]), interval=tuple(num(v) for v in d["interval"]), objective=num(d["objective"]),
+                   status=FitStatus(int(d["status"])), message=d["message"], n_points=int(d["n_points"]),
+                   n_below_floor=list(d["n_below_floor"]), n_boot=int(d["n_boot"]),
+                   n_boot_failed=int(d["n_boot_failed"]),
+                   per_profile=[{k: (num(v) if k in ("rms", "bias", "resolved") else v) for k, v in p.items()}
+                                for p in d["per_geometry"]])
 
     @property
     def rms_log_I(self):

@@ -107,7 +107,7 @@ def constants_of_result(res, source, label):
                              f"(mu_surf = {res.get('mu_surf')!r})")
     iv = tuple(float(x) if x is not None else math.nan for x in (A.get("interval") or [None, None]))
     mu_surf = res.get("mu_surf", (res.get("material") or {}).get("mu_surf", math.nan))
-    return Constants(LocalRheology(loc["mu_s"], loc["mu0"], loc["b"], loc["C"]), float(A["A"]), iv,
+    return Constants(LocalRheology.from_dict(loc), float(A["A"]), iv,
                      label, source, float(mu_surf) if mu_surf is not None else math.nan, str(A.get("verdict", "")))
 
 

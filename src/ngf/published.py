@@ -72,8 +72,7 @@ def record(mu_surf):
 
 def local_rheology(mu_surf):
     """The :class:`~ngf.rheology.LocalRheology` of Table 2 for ``mu_surf``."""
-    r = record(mu_surf)
-    return LocalRheology(r["mu_s"], r["mu0"], r["b"], r["C"])
+    return LocalRheology.from_dict(record(mu_surf))
 
 
 def nonlocal_amplitude(mu_surf):

@@ -129,6 +129,26 @@ class LocalRheology:
         """dict: the four parameters ``mu_s, mu0, b, C``."""
         return {"mu_s": self.mu_s, "mu0": self.mu0, "b": self.b, "C": self.C}
 
+    #: the names of the four parameters, in the constructor's order
+    PARAMS = ("mu_s", "mu0", "b", "C")
+
+    def to_dict(self):
+        """The law as plain data: ``{"mu_s", "mu0", "b", "C"}`` as floats (what
+        :meth:`from_dict` reads; a fit's errors and ``I_max`` are the fit's, not the law's)."""
+        return {k: float(v) for k, v in self.params.items()}
+
+    @classmethod
+    def from_dict(cls, d, *, I_max=None):
+        """The law of a record holding ``mu_s, mu0, b, C`` (a fit's ``local`` record, a Table 2
+        row, the JSON of ``ngf fit local``; other keys are ignored): the one place a record
+        becomes a law.  ``I_max``: the top of the range it was fitted on, where the caller
+        wants it enforced (:meth:`I`).  ParameterError naming a missing parameter."""
+        missing = [k for k in cls.PARAMS if not isinstance(d, dict) or k not in d]
+        if missing:
+            raise ParameterError(f"{missing[0]}: missing from the local law's record (it needs "
+                                 f"{', '.join(cls.PARAMS)})")
+        return cls(*(d[k] for k in cls.PARAMS), I_max=I_max)
+
     def __repr__(self):
         p = ", ".join(f"{k}={v:.6g}" for k, v in self.params.items())
         return f"{type(self).__name__}({p})"

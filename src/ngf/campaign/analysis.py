@@ -77,7 +77,7 @@ def local_law(local):
     fit failed): what the figures and a merged report use instead of the fitted object."""
     if not local or local.get("mu_s") is None:
         return None
-    return LocalRheology(local["mu_s"], local["mu0"], local["b"], local["C"], I_max=local.get("I_max"))
+    return LocalRheology.from_dict(local, I_max=local.get("I_max"))
 
 
 def spread_about_local(loc, profiles, I_range):
@@ -286,11 +286,5 @@ def _A_entry(A, verdict):
     """The result's ``A`` of a fit of A (a :class:`~ngf.calibrate.CalibrationResult`) and its
     assessment ``verdict``: the value, interval and quality of the fit, per geometry, and the
     verdict in words."""
-    return {"A": A.A, "interval": list(A.interval), "objective": A.objective,
-            "rms_log_I": A.rms_log_I, "status": int(A.status), "message": A.message,
-            "n_points": int(A.n_points), "n_below_floor": list(A.n_below_floor),
-            "n_boot": int(A.n_boot), "n_boot_failed": int(A.n_boot_failed),
-            "per_geometry": [{k: p[k] for k in ("R", "n_points", "rms", "bias", "resolved")}
-                             for p in A.per_profile],
-            "verdict": verdict["verdict"], "reasons": verdict["reasons"],
+    return {**A.to_dict(), "verdict": verdict["verdict"], "reasons": verdict["reasons"],
             "summary": verdict["summary"]}

@@ -96,8 +96,8 @@ def _load_local(path):
 
     try:
         d = json.loads(Path(path).read_text())
-        return LocalRheology(d["mu_s"], d["mu0"], d["b"], d["C"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+        return LocalRheology.from_dict(d)
+    except (OSError, ValueError, TypeError) as exc:
         raise ParameterError(f"local = {str(path)!r}: not the JSON of `ngf fit local` ({exc.__class__.__name__})") from None
 
 
@@ -124,12 +124,9 @@ def fit_A(args):
         summaries.append(summ)
     res = fit(loc, profiles, I_range=tuple(args.I_range), bc=args.bc, n_boot=args.n_boot, interval_method=method)
     verdict = res.assess(steady=[(f"the annulus R = {s['R']:g}", s["steady"]) for s in summaries])
-    out = {"A": res.A, "interval": list(res.interval), "interval_method": args.interval, "batches": args.batches,
-           "objective": res.objective, "status": int(res.status),
-           "message": res.message, "n_points": int(res.n_points), "rms_log_I": res.rms_log_I,
+    out = {**res.to_dict(), "interval_method": args.interval, "batches": args.batches,
            "verdict": verdict["verdict"], "reasons": verdict["reasons"], "summary": verdict["summary"],
-           "per_geometry": [{k: p[k] for k in ("R", "n_points", "rms", "bias", "resolved")} for p in res.per_profile],
-           "annular": summaries, "local": {k: getattr(loc, k) for k in ("mu_s", "mu0", "b", "C")}}
+           "annular": summaries, "local": loc.to_dict()}
     lines = [verdict["summary"]]
     for p in out["per_geometry"]:
         lines.append(f"  R = {p['R']:g}: {p['n_points']} points, rms ln I {p['rms']:.2f}, mean {p['bias']:+.2f}")

@@ -22,9 +22,8 @@ def law_gap(local, paper, window=WINDOW, n=200):
     """max |μ_loc,ours(I) − μ_loc,paper(I)| over ``window`` (log-spaced), or None: the laws
     compared as curves, which stays meaningful where the fit's parameters are not determined."""
     try:
-        ours = LocalRheology(*(local[k] for k in ("mu_s", "mu0", "b", "C")))
-        theirs = LocalRheology(*(paper[k] for k in ("mu_s", "mu0", "b", "C")))
-    except (KeyError, TypeError, ValueError):
+        ours, theirs = LocalRheology.from_dict(local), LocalRheology.from_dict(paper)
+    except (TypeError, ValueError):        # (ParameterError is a ValueError)
         return None
     I = np.geomspace(*window, n)
     return float(np.max(np.abs(ours.mu(I) - theirs.mu(I))))
