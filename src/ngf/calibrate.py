@@ -744,8 +744,8 @@ def assess(result, steady=None, A_ref=None, thresholds=None):
     verdict = "unreliable" if bad else ("caution" if warn else "reliable")
     reasons = bad + warn
     return {"verdict": verdict, "reasons": reasons, "summary": _summary(result, verdict, reasons, steady, A_ref),
-            "checks": {"rms_log_I": result.rms_log_I, "boot_failed": getattr(result, "n_boot_failed", 0) or 0,
-                       "n_boot": getattr(result, "n_boot", 0) or 0}}
+            "checks": {"rms_log_I": result.rms_log_I, "boot_failed": int(result.n_boot_failed),
+                       "n_boot": int(result.n_boot)}}
 
 
 def _check_fit(result, th):
@@ -769,7 +769,7 @@ def _check_geometries(result, th):
     """The checks of :func:`assess` on each geometry (points, bias, points above the noise
     floor): (reasons it is unreliable: none, reasons for caution)."""
     warn = []
-    for p in getattr(result, "per_profile", []):
+    for p in result.per_profile:
         name = f"R = {p['R']:g}"
         if p["n_points"] < th["points"]:
             warn.append(f"{name}: only {p['n_points']} points above the noise floor in the I range")
@@ -788,8 +788,8 @@ def _check_interval(result, th):
     bad, warn = [], []
     A = result.A
     lo, hi = result.interval
-    nb = getattr(result, "n_boot", 0) or 0
-    nf = getattr(result, "n_boot_failed", 0) or 0
+    nb = int(result.n_boot)
+    nf = int(result.n_boot_failed)
     if nb:
         frac = nf / nb
         if frac > th["boot_failed_poor"]:
