@@ -290,3 +290,31 @@ def test_calibration_result_json_round_trip():
     assert again.params == loc.params
     with pytest.raises(ParameterError, match="C: missing"):
         LocalRheology.from_dict({"mu_s": 0.2, "mu0": 0.3, "b": 1.0})
+
+
+def test_batches_too_short_to_cover_are_warned_of():
+    """An interval from batches shorter than THRESHOLDS["batch_travel"] is named in words (the
+    paper's blocks of 25 under-cover by a factor 1.9 on the steady reference); from batches
+    of that length or longer it is not."""
+    res = fit_A(LOC, synth(0.8, seed=11), n_boot=40, seed=3)
+    steady = [("R = 25", True), ("R = 50", True), ("R = 100", True)]
+    ok = res.assess(steady=steady, batch_travel=[("R = 25", 100.0), ("R = 50", 50.0), ("R = 100", 75.0)])
+    assert ok["verdict"] == "reliable", ok["reasons"]
+    short = res.assess(steady=steady, batch_travel=[("R = 25", 100.0), ("R = 50", 25.0), ("R = 100", 12.5)])
+    assert short["verdict"] == "caution"
+    (reason,) = short["reasons"]
+    assert "shorter than a wall travel of 50" in reason and "R = 50 (25)" in reason and "R = 100 (12.5)" in reason
+    assert "R = 25 (" not in reason and reason in short["summary"]
+
+
+def test_batch_travel_is_the_wall_travel_of_the_unit_resampled():
+    import xarray as xr
+
+    from ngf.calibrate import batch_travel
+
+    ds = xr.Dataset({"block_duration": ("block", np.full(12, 20.0))}, attrs={"cell_V": 2.5})
+    assert batch_travel(ds) == pytest.approx(50.0)                  # the blocks themselves
+    assert batch_travel(ds, 6) == pytest.approx(100.0)
+    assert batch_travel(ds, 5) == pytest.approx(100.0)              # 2 blocks each, 2 dropped
+    assert batch_travel(ds, 12) == batch_travel(ds, 0) == pytest.approx(50.0)
+    assert batch_travel(ds, 1) == pytest.approx(600.0)

@@ -180,6 +180,9 @@ def test_fit_commands_on_run_files(done, tiny, tmp_path, capsys):
     cli(["fit", "A", "--local", str(local), *annular, "--n-boot", "5", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert {"A", "interval", "objective", "status", "n_points", "verdict", "per_geometry"} <= set(out)
+    # the tiny annulus' blocks (a travel of 10 in 4) are far shorter than an interval needs
+    short = "the interval is made from batches shorter than a wall travel of 50"
+    assert any(short in r and "R = 10 (2.5)" in r for r in out["reasons"]), out["reasons"]
     jack = tmp_path / "jack.json"
     assert cli(["fit", "A", "--local", str(local), *annular, "--interval", "jackknife",
                 "--out", str(jack), "--quiet"]) == 0
@@ -219,6 +222,7 @@ def test_calibration_interval_jackknife(done, tiny):
     assert jack["A"]["interval"] != boot["A"]["interval"]
     n_blocks = [p["n_blocks"] for p in ex[0]["profiles"]]
     assert [j.size for j in ex[0]["A"].jackknife] == n_blocks
+    assert any("batches shorter than a wall travel of 50" in r and "R = 10 (2.5)" in r for r in boot["A"]["reasons"])
     d["calibration"]["interval"] = "seeds"
     with pytest.raises(ParameterError, match="calibration.interval = 'seeds'"):
         Campaign.from_dict(d)

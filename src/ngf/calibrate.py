@@ -89,6 +89,11 @@ THRESHOLDS = {
     "width": 0.5,                   # relative half-width of the interval: A is poorly constrained
     "width_poor": 1.0,              # ... A is not constrained at all
     "points": 10,                   # fewest points of one geometry
+    # shortest batch [wall travel d] an interval is trusted from: on independent seeds the
+    # study's batches of 100 and blocks of 50 cover (F = 1.04 [0.78, 1.54] and 1.00 [0.76,
+    # 1.49] for single annuli), the paper's blocks of 25 do not (F = 1.86 [1.16, 4.56] on the
+    # steady reference's windows of 200): validation/intervals/README.md
+    "batch_travel": 50.0,
 }
 
 #: the ways :func:`fit_A` makes its interval (see there)
@@ -208,9 +213,9 @@ class CalibrationResult:
         """Root-mean-square ``ln I`` misfit at the optimum."""
         return math.sqrt(self.objective) if np.isfinite(self.objective) else math.nan
 
-    def assess(self, steady=None, A_ref=None):
+    def assess(self, steady=None, A_ref=None, batch_travel=None):
         """Verdict on this calibration (see :func:`assess`)."""
-        return assess(self, steady=steady, A_ref=A_ref)
+        return assess(self, steady=steady, A_ref=A_ref, batch_travel=batch_travel)
 
     def __repr__(self):
         lo, hi = self.interval
@@ -717,7 +722,7 @@ def _result(problem, fit, spread):
         jackknife=spread.jackknife, interval_method=problem.options["interval_method"])
 
 
-def assess(result, steady=None, A_ref=None, thresholds=None):
+def assess(result, steady=None, A_ref=None, thresholds=None, batch_travel=None):
     """A verdict on a calibration: ``{"verdict", "reasons", "summary", "checks"}``.
 
     ``verdict`` is ``"reliable"``, ``"caution"`` (use with the stated reservations) or
@@ -726,8 +731,12 @@ def assess(result, steady=None, A_ref=None, thresholds=None):
     rms misfit of ln I (≤ ln 2 good, > ln 3 unreliable); each geometry's mean residual (a
     bias beyond ln 2: one A does not describe every geometry) and number of points; the
     fraction of points above the noise floor; the failed bootstrap replicates; the
-    relative half-width of the interval; and, when the caller passes ``steady`` (a list of
-    (name, bool) for the runs), that every run passed its stationarity test.  ``summary``
+    relative half-width of the interval; when the caller passes ``steady`` (a list of
+    (name, bool) for the runs), that every run passed its stationarity test; and, with
+    ``batch_travel`` (a list of (name, wall travel of one batch, :func:`batch_travel`) for
+    the annuli), that the interval was made from batches of at least
+    ``THRESHOLDS["batch_travel"]``, the shortest shown to cover (shorter ones are correlated
+    by the creep's bursts and give intervals too narrow by up to a factor 2).  ``summary``
     is one line: A, its interval, the verdict and, with ``A_ref`` (e.g. the paper's value),
     whether it lies inside the interval.
     """
@@ -741,6 +750,7 @@ def assess(result, steady=None, A_ref=None, thresholds=None):
     for name, ok in (steady or []):
         if not ok:
             warn.append(f"{name} did not pass its stationarity test: A may still move with a longer transient")
+    warn += _check_batches(batch_travel or [], th)
     verdict = "unreliable" if bad else ("caution" if warn else "reliable")
     reasons = bad + warn
     return {"verdict": verdict, "reasons": reasons, "summary": _summary(result, verdict, reasons, steady, A_ref),
@@ -805,6 +815,27 @@ def _check_interval(result, th):
     elif nb:
         warn.append("no interval (no successful bootstrap replicate)")
     return bad, warn
+
+
+def _check_batches(batch_travel, th):
+    """The check of :func:`assess` on the batches the interval resampled: reasons for
+    caution, one for all the annuli whose batches are shorter than ``th["batch_travel"]``."""
+    short = [(name, L) for name, L in batch_travel if np.isfinite(L) and L < th["batch_travel"]]
+    if not short:
+        return []
+    names = ", ".join(f"{name} ({L:.3g})" for name, L in short)
+    return [f"the interval is made from batches shorter than a wall travel of {th['batch_travel']:.0f}, "
+            f"the shortest shown to cover: {names}; it may be too narrow by up to a factor 2 "
+            "(merge the blocks into fewer batches, or average longer)"]
+
+
+def batch_travel(ds, batches=0):
+    """The wall travel [d] of one batch of an annular run's window, the unit its interval
+    resamples: its blocks, or, with ``0 < batches <`` its blocks, the batches
+    :func:`ngf.measure.blocks.rebin` merges them into (the leftover earliest blocks dropped)."""
+    nb = int(ds.sizes["block"])
+    per_block = float(np.mean(ds["block_duration"].values)) * float(ds.attrs["cell_V"])
+    return per_block * (nb // batches if 0 < batches < nb else 1)
 
 
 def _summary(result, verdict, reasons, steady, A_ref):

@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 
-from ngf.calibrate import annular_profile, fit_A, planar_point  # noqa: F401  (public here too)
+from ngf.calibrate import annular_profile, batch_travel, fit_A, planar_point  # noqa: F401  (public here too)
 from ngf.campaign.cache import load_verified, run_path
 from ngf.campaign.spec import AVERAGES, INTERVALS, is_calibration  # noqa: F401  (AVERAGES: public here too)
 from ngf.errors import ParameterError
@@ -205,7 +205,8 @@ def _analyse_material(campaign, folder, mat, specs):
     loc, local = fit_local([p for p, _ in planar])
     res = {"material": dict(mat), "mu_surf": mat["mu_surf"], "planar": [p for p, _ in planar],
            "local": local, "annular": [a for a, _ in annular]}
-    A = _calibrate_A(res, loc, _usable(profiles), cal, seed)
+    batches = [(f"the annulus R = {s['R']:g}", batch_travel(ds, cal["batches"])) for s, ds in annular]
+    A = _calibrate_A(res, loc, _usable(profiles), cal, seed, batches=batches)
     if loc is not None and profiles:
         res["spread"] = spread_about_local(loc, profiles, tuple(cal["I_range"]))
         res["A_vs_transient"] = A_against_transient(loc, [ds for _, ds in annular], cal, seed)
@@ -249,11 +250,12 @@ def _usable(profiles):
             and np.isfinite(p["Ro"]) and np.sum(np.isfinite(p["I"]) & np.isfinite(p["mu"])) >= 3]
 
 
-def _calibrate_A(res, loc, usable, cal, seed):
+def _calibrate_A(res, loc, usable, cal, seed, *, batches=None):
     """A of a material (:func:`ngf.calibrate.fit_A` on its usable profiles), into ``res``:
     ``res["A"]`` (the fit and its verdict, or why there is none) and, for a friction of
     Table 2, ``res["A_paper_law"]`` (:func:`A_with_law`).  ``res`` has the material's planar
-    points and annular summaries, whose stationarity the verdict weighs.  Returns the fit, or
+    points and annular summaries, whose stationarity the verdict weighs, as it weighs the
+    length of the annuli's ``batches`` ((name, wall travel) pairs).  Returns the fit, or
     None where there is none or its A is not finite."""
     if loc is None:
         res["A"] = {"status": "skipped", "message": "no local fit"}
@@ -268,7 +270,8 @@ def _calibrate_A(res, loc, usable, cal, seed):
         res["A"] = {"status": "failed", "message": str(exc)}
         return None
     paper = _paper(res["mu_surf"])
-    res["A"] = _A_entry(A, A.assess(steady=_steadiness(res), A_ref=paper["A"] if paper else None))
+    res["A"] = _A_entry(A, A.assess(steady=_steadiness(res), A_ref=paper["A"] if paper else None,
+                                    batch_travel=batches))
     if paper:
         res["A_paper_law"] = A_with_law(local_rheology_of(res["mu_surf"]), usable, cal, seed)
     return A if np.isfinite(A.A) else None

@@ -31,8 +31,8 @@ def register(sub):
                         "quantity remade; default bootstrap)")
     a.add_argument("--batches", type=int, default=0,
                    help="merge each run's window into this many batches of consecutive blocks first "
-                        "(0, the default: its blocks); batches longer than the creep's correlation time "
-                        "make the interval hold")
+                        "(0, the default: its blocks); batches of a wall travel of 50 or more make the "
+                        "interval hold (validation/intervals), shorter ones are warned of")
     a.add_argument("--out", default=None, help="write the result as JSON to this file")
     add_output_flags(a, quiet="no summary on stdout")
     a.set_defaults(func=fit_A)
@@ -102,7 +102,7 @@ def _load_local(path):
 
 
 def fit_A(args):
-    from ngf.calibrate import annular_profile, fit_A as fit
+    from ngf.calibrate import annular_profile, batch_travel, fit_A as fit
     from ngf.io import jsonable
 
     import numpy as np
@@ -114,16 +114,18 @@ def fit_A(args):
     method = INTERVALS[check_choice("interval", args.interval, tuple(INTERVALS))]
     check_number("batches", args.batches, 0, 100000, integer=True)
     check_number("n_boot", args.n_boot, 0, 100000, integer=True)
-    profiles, summaries = [], []
+    profiles, summaries, batches = [], [], []
     # each run its own bootstrap stream, as a campaign gives them
     seeds = np.random.SeedSequence(0).spawn(len(args.runs))
     for p, sd in zip(args.runs, seeds):
-        prof, summ, _ = annular_profile(_open(p, "annular"), n_boot=args.n_boot if method == "t" else 0,
-                                        seed=sd, batches=args.batches)
+        ds = _open(p, "annular")
+        prof, summ, _ = annular_profile(ds, n_boot=args.n_boot if method == "t" else 0, seed=sd, batches=args.batches)
         profiles.append(prof)
         summaries.append(summ)
+        batches.append((f"the annulus R = {summ['R']:g}", batch_travel(ds, args.batches)))
     res = fit(loc, profiles, I_range=tuple(args.I_range), bc=args.bc, n_boot=args.n_boot, interval_method=method)
-    verdict = res.assess(steady=[(f"the annulus R = {s['R']:g}", s["steady"]) for s in summaries])
+    verdict = res.assess(steady=[(f"the annulus R = {s['R']:g}", s["steady"]) for s in summaries],
+                         batch_travel=batches)
     out = {**res.to_dict(), "interval_method": args.interval, "batches": args.batches,
            "verdict": verdict["verdict"], "reasons": verdict["reasons"], "summary": verdict["summary"],
            "annular": summaries, "local": loc.to_dict()}
