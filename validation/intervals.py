@@ -14,7 +14,8 @@ campaign's seed replaced (seed 0 is the committed run itself).  ``summarise`` ke
 run what A and any of its intervals need, per block of its window: the signed shear rate,
 sigma_rt and P on the radial grid 2 d or more from either wall where the window's I lies
 within a decade of the calibration range, and the block's wall stress and outer radius
-(float32; ``runs/index.json`` records each run's specification, cost and checksum).
+(float32; ``runs/index.json`` records each run's specification, cost and checksum; the
+summaries of runs not in ``--runs`` are kept, so that runs made in other sessions add up).
 ``analyse`` writes ``summary.json``, ``summary.md`` and the figures from those summaries.
 """
 from __future__ import annotations
@@ -85,6 +86,8 @@ def cmd_summarise(args):
 
     RUNS.mkdir(parents=True, exist_ok=True)
     index = []
+    # summaries of runs not in ``--runs`` are kept: a later session's runs add to the study
+    kept = json.loads((RUNS / "index.json").read_text()) if (RUNS / "index.json").is_file() else []
     for tag, seed, spec in specs(args.seeds):
         path = run_path(args.runs, spec)
         ds = load_verified(path, spec)
@@ -107,10 +110,12 @@ def cmd_summarise(args):
                       "steady": bool(run_stationarity(ds)["steady"]),
                       "data_sha256": str(ds.attrs.get("data_sha256", ""))})
         print(f"{name}: {summ['r'].size} points, {summ['s'].shape[0]} blocks")
+    index = _merged(kept, index, lambda e: e["file"])
     (RUNS / "index.json").write_text(json.dumps(index, indent=1) + "\n")
     from ngf.campaign.analysis import planar_point
 
     planar = []
+    kept = json.loads((RUNS / "planar.json").read_text()) if (RUNS / "planar.json").is_file() else []
     for tag, seed, spec in specs(args.planar_seeds, "planar"):
         ds = load_verified(run_path(args.runs, spec), spec)
         if ds is None:
@@ -120,8 +125,16 @@ def cmd_summarise(args):
         planar.append({"row": tag, "seed": int(seed), "run": run_path(args.runs, spec).name,
                        "grain_steps": float(ds.attrs["n_grains"]) * float(ds.attrs["steps"]),
                        "wall_time_s": float(ds.attrs["wall_time_s"]), "point": planar_point(ds)})
+    planar = _merged(kept, planar, lambda e: (e["row"], e["seed"], e["point"]["V"]))
     (RUNS / "planar.json").write_text(json.dumps(planar, indent=1) + "\n")
     return 0
+
+
+def _merged(kept, new, key):
+    """The entries ``kept`` from earlier summaries with those of ``new`` in place of any of the
+    same ``key`` (a run summarised again), the new ones after, in their order."""
+    fresh = {key(e) for e in new}
+    return [e for e in kept if key(e) not in fresh] + new
 
 
 # ---------------------------------------------------------------------------- analysis
