@@ -243,7 +243,9 @@ def test_the_status_is_named_and_written_as_the_number():
     none = fit_A(LOC, synth(0.8)[:1], I_range=(10.0, 20.0), n_boot=0)
     assert edge.status is FitStatus.EDGE and none.status is FitStatus.NO_POINTS
     assert json.dumps({"status": edge.status}) == '{"status": 2}' and repr(edge).endswith("status=2)")
-    assert [int(s) for s in FitStatus] == [0, 2, 3, 4]
+    # the numbers of the fits unchanged; 5 and 6 are a campaign material's where no fit was made
+    assert {s.name: int(s) for s in FitStatus} == {"CONVERGED": 0, "EDGE": 2, "NO_POINTS": 3, "NOT_CONVERGED": 4,
+                                                   "SKIPPED": 5, "FAILED": 6}
     assert none.jackknife is None and none.interval_method == "t"
 
 

@@ -228,6 +228,27 @@ def test_calibration_interval_jackknife(done, tiny):
         Campaign.from_dict(d)
 
 
+def test_a_material_without_a_fit_of_A_records_an_int_status(done, tiny, monkeypatch):
+    """Where no fit of A is made, the material's A.status is still a FitStatus number
+    (SKIPPED without a usable profile, FAILED where fit_A refuses its input), as every fit's
+    is, and a result file keeps it as that int."""
+    from ngf.calibrate import FitStatus
+    from ngf.campaign import analysis
+
+    monkeypatch.setattr(analysis, "_usable", lambda profiles: [])
+    (res,), _ = analysis.analyse(tiny, done)
+    assert res["A"]["status"] == FitStatus.SKIPPED and type(res["A"]["status"]) is int
+    assert json.loads(json.dumps(res["A"]))["status"] == 5
+    monkeypatch.undo()
+
+    def refuse(*args, **kwargs):
+        raise ParameterError("I_range: refused for the test")
+    monkeypatch.setattr(analysis, "fit_A", refuse)
+    (res,), _ = analysis.analyse(tiny, done)
+    assert res["A"] == {"status": FitStatus.FAILED, "message": "I_range: refused for the test"}
+    assert type(res["A"]["status"]) is int
+
+
 def test_preset_show_round_trips(capsys):
     for name in ("quick", "study", "paper"):
         assert cli(["campaign", "show", name]) == 0

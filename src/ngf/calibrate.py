@@ -109,6 +109,8 @@ class FitStatus(enum.IntEnum):
     EDGE = 2            #: the minimum lies at the edge of A_bounds (reported, not extrapolated)
     NO_POINTS = 3       #: no usable points (or the objective is not finite anywhere on the scan)
     NOT_CONVERGED = 4   #: the minimiser did not converge
+    SKIPPED = 5         #: no fit attempted (a campaign material without a local law or a usable profile)
+    FAILED = 6          #: the fit refused its input (a campaign material's ParameterError; message says why)
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -126,7 +128,8 @@ class CalibrationResult:
         ``J(A)``, mean squared difference of ``ln I`` at the optimum.
     status : FitStatus
         An int: 0 converged; 2 minimum at the edge of ``A_bounds``; 3 no usable
-        points; 4 the minimiser did not converge.
+        points; 4 the minimiser did not converge.  (5 and 6 are never a fit's: a
+        campaign material's ``A`` records them where no fit was made.)
     message : str
         Explanation of ``status`` (and of failed bootstrap replicates).
     success : bool

@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 
-from ngf.calibrate import annular_profile, batch_travel, fit_A, planar_point  # noqa: F401  (public here too)
+from ngf.calibrate import FitStatus, annular_profile, batch_travel, fit_A, planar_point  # noqa: F401  (public here too)
 from ngf.campaign.cache import load_verified, run_path
 from ngf.campaign.spec import AVERAGES, INTERVALS, is_calibration  # noqa: F401  (AVERAGES: public here too)
 from ngf.errors import ParameterError
@@ -258,16 +258,17 @@ def _calibrate_A(res, loc, usable, cal, seed, *, batches=None):
     length of the annuli's ``batches`` ((name, wall travel) pairs).  Returns the fit, or
     None where there is none or its A is not finite."""
     if loc is None:
-        res["A"] = {"status": "skipped", "message": "no local fit"}
+        res["A"] = {"status": int(FitStatus.SKIPPED), "message": "no local fit"}
         return None
     if not usable:
-        res["A"] = {"status": "skipped", "message": "no usable annular profile (S_w > 0 and 3 finite points)"}
+        res["A"] = {"status": int(FitStatus.SKIPPED),
+                    "message": "no usable annular profile (S_w > 0 and 3 finite points)"}
         return None
     try:
         A = fit_A(loc, usable, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
                   n_boot=cal["n_boot"], seed=seed, interval_method=interval_method(cal))
     except ParameterError as exc:
-        res["A"] = {"status": "failed", "message": str(exc)}
+        res["A"] = {"status": int(FitStatus.FAILED), "message": str(exc)}
         return None
     paper = _paper(res["mu_surf"])
     res["A"] = _A_entry(A, A.assess(steady=_steadiness(res), A_ref=paper["A"] if paper else None,
