@@ -254,23 +254,26 @@ class Simulation:
         block (ngf.dem.workshare)."""
         return counters(min(self.threads, len(self.blocks) - 1))
 
+    def _kernel_args(self, nsteps):
+        """The arguments of one call of the engine's kernel (:func:`ngf.dem.integrators.advance`,
+        up to ``nsteps`` steps) but the work-sharing counters."""
+        st, nl = self.st, self.nl
+        return (self.threads > 1, self.integ, nsteps, self._resume,
+                st.x, st.y, st.vx, st.vy, st.w, st.ax, st.ay, st.aw, st.bx, st.by, st.bw,
+                st.fx, st.fy, st.tq, st.rad, st.inv_m, st.inv_i, st.ranges,
+                nl.start, nl.nbr, nl.img, nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, nl.xref,
+                nl.yref, self.p, self.W, self.wp, self.acc, nl.bs, nl.cstart, nl.colpos,
+                self._col, nl.row, nl.tl, nl.racc, self.compact)
+
     def advance(self, nsteps):
         """Advance exactly ``nsteps`` whole steps, rebuilding the list as needed."""
-        st, nl = self.st, self.nl
         left = int(nsteps)
         if self.threads > 1:
             import numba
 
             numba.set_num_threads(self.threads)
         while left > 0:
-            nl = self.nl
-            args = (self.threads > 1, self.integ, left, self._resume,
-                    st.x, st.y, st.vx, st.vy, st.w, st.ax, st.ay, st.aw, st.bx, st.by, st.bw,
-                    st.fx, st.fy, st.tq, st.rad, st.inv_m, st.inv_i, st.ranges,
-                    nl.start, nl.nbr, nl.img, nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, nl.xref,
-                    nl.yref, self.p, self.W, self.wp, self.acc, nl.bs, nl.cstart, nl.colpos,
-                    self._col, nl.row, nl.tl, nl.racc, self.compact)
-            done, status = advance(*args, self._counters())
+            done, status = advance(*self._kernel_args(left), self._counters())
             left -= done
             self.step += done
             self._resume = status == REBUILD
