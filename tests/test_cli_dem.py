@@ -101,6 +101,41 @@ def test_bench_json(capsys):
     assert all(v > 0 for v in rec["grain_steps_per_s"].values())
 
 
+def test_bench_cells_runs_the_study_cell_as_a_run_steps_it(capsys):
+    """--cells: the study preset's own planar cell (its size, V and time step), stepped in its
+    protocol's record intervals; the parts of the step add up to the time it took, and the
+    figures are the ones printed."""
+    from ngf.benchmark import PARTS
+    from ngf.campaign import Campaign
+    from ngf.campaign.execute import build
+    from ngf.dem.run import schedule
+
+    rc = main(["bench", "--cells", "planar", "--wall-speed", "5", "--records", "2", "--warmup", "0.2", "--json"])
+    assert rc == 0
+    (rec,) = json.loads(capsys.readouterr().out)
+    spec = next(s for s in Campaign.preset("study").runs()
+                if s["kind"] == "planar" and s["material"]["mu_surf"] == 0.4 and s["cell"]["V"] == 5.0)
+    mat, cell = build(spec)
+    dt = mat.time_step(spec["dt_fraction"])
+    assert rec["cell"] == "planar" and rec["n_grains"] == cell.n_grains(mat) and rec["dt"] == dt
+    assert rec["interval"] == schedule(cell, dt)["interval"] and rec["steps"] == 2 * rec["interval"]
+    assert list(rec["share"]) == list(PARTS) and sum(rec["share"].values()) == pytest.approx(1.0, rel=1e-9)
+    assert rec["share"]["forces"] > 0 and all(v >= 0 for k, v in rec["share"].items() if k != "forces")
+    assert rec["grain_steps_per_s"] > 0 and rec["engine_alone_grain_steps_per_s"] > 0
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--cells", "R30"], "cells = 'R30'"),
+    (["--cells", "planar", "--wall-speed", "0.3"], "wall_speed = 0.3"),
+    (["--cells", "--mu-surf", "0.3"], "mu_surf = 0.3"),
+    (["--cells", "planar", "--records", "0"], "records = 0"),
+])
+def test_bench_cells_bad_input_one_line_exit_2(args, needle, capsys):
+    assert cli(["bench", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and len(err.splitlines()) == 1
+
+
 def test_entry_point_runs():
     r = subprocess.run([sys.executable, "-m", "ngf.cli", "dem", "planar", "--V", "0", "--out", "x.nc"],
                        capture_output=True, text=True)

@@ -24,8 +24,70 @@ def register(sub):
     p.add_argument("--threads", default="1",
                    help="engine threads: a number or 'auto' (default 1; results do not depend on it)")
     p.add_argument("--integrator", action="append", help="verlet and/or gear3 (default both)")
+    p.add_argument("--cells", nargs="*", default=None, metavar="CELL",
+                   help=f"the study's own cells instead, stepped as a run steps them, each with a profile "
+                        f"of its step: {', '.join(STUDY_CELLS)} (no name: all four; the planar one at "
+                        f"--wall-speed, default 0.5, one of the study's V; the material of --mu-surf)")
+    p.add_argument("--records", type=int, default=20,
+                   help="with --cells: record intervals of the cell's protocol timed (default 20)")
     add_output_flags(p, quiet="print nothing (with --json: the JSON only)")
     p.set_defaults(func=main)
+
+
+#: the study's cells ``ngf bench --cells`` runs: its planar cell and Table 1's three annuli
+STUDY_CELLS = ("planar", "R25", "R50", "R100")
+
+
+def study_cells(names, mu_surf, V):
+    """(name, run specification) of each of the study preset's cells ``names`` for the
+    material ``mu_surf`` (the planar one at ``V``): the cells, sectors and time steps its
+    runs use."""
+    from ngf.campaign import Campaign
+    from ngf.errors import ParameterError, check_choice
+
+    for n in names:
+        check_choice("cells", n, STUDY_CELLS)
+    specs = [s for s in Campaign.preset("study").runs() if s["material"]["mu_surf"] == mu_surf]
+    if not specs:
+        mus = sorted({s["material"]["mu_surf"] for s in Campaign.preset("study").runs()})
+        raise ParameterError(f"mu_surf = {mu_surf!r}: --cells runs the study's materials, {mus}")
+    planar = {s["cell"]["V"]: s for s in specs if s["kind"] == "planar"}
+    if "planar" in names and V not in planar:
+        raise ParameterError(f"wall_speed = {V!r}: the study's planar cell runs at V = {sorted(planar)}")
+    annular = {f"R{s['cell']['R']:g}": s for s in specs if s["kind"] == "annular"}
+    return [(n, planar[V] if n == "planar" else annular[n]) for n in names]
+
+
+def cells_main(args):
+    """``ngf bench --cells``: :func:`ngf.benchmark.run_profile` of each study cell."""
+    from ngf.benchmark import PARTS, prepare, run_profile
+    from ngf.campaign.execute import build
+    from ngf.commands.common import threads_from
+    from ngf.errors import check_number
+
+    check_number("records", args.records, 1, 10**6, integer=True)
+    if args.warmup is not None:
+        check_number("warmup", args.warmup, 0.0, 1e6)
+    out = []
+    for name, spec in study_cells(args.cells or list(STUDY_CELLS), args.mu_surf,
+                                  0.5 if args.V is None else args.V):
+        mat, cell = build(spec)
+        warmup = args.warmup if args.warmup is not None else (10.0 if spec["kind"] == "planar" else 2.0)
+        sim = prepare(cell, mat, warmup=warmup, threads=threads_from(args.threads),
+                      dt_fraction=spec["dt_fraction"], skin=spec["skin"])
+        res = {"cell": name, "V": cell.V, "mu_surf": mat.mu_surf, "dt_fraction": spec["dt_fraction"],
+               "threads": sim.threads, **run_profile(sim, records=args.records)}
+        out.append(res)
+        if not args.json and not args.quiet:
+            print(f"{name:7s} {res['grain_steps_per_s']:.3g} grain-steps/s as a run "
+                  f"({res['engine_alone_grain_steps_per_s']:.3g} the engine alone, ratio "
+                  f"{res['grain_steps_per_s'] / res['engine_alone_grain_steps_per_s']:.2f}); {res['n_grains']} "
+                  f"grains, V = {cell.V:g}, dt = tau_c × {spec['dt_fraction']:g}, {res['steps']} steps "
+                  f"({res['records']} records of {res['interval']}), {res['rebuilds']} list rebuilds", flush=True)
+            print("        " + ", ".join(f"{k} {100 * res['share'][k]:.0f} %" for k in PARTS), flush=True)
+    if args.json:
+        print(json.dumps(out))
+    return 0
 
 
 def main(args):
@@ -33,6 +95,8 @@ def main(args):
     from ngf.commands.common import threads_from
     from ngf.errors import check_choice, check_number
 
+    if args.cells is not None:
+        return cells_main(args)
     check_choice("cell", args.cell, ("planar", "annular"))
     annular = args.cell == "annular"
     steps = args.steps if args.steps is not None else (2000 if annular else 10000)
