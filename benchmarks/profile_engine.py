@@ -55,14 +55,6 @@ def integration_only(integ, nsteps, nf, p, x, y, vx, vy, w, ax, ay, aw, bx, by, 
                               fx, fy, tq, inv_m, inv_i)
 
 
-def timed(fn, repeat):
-    fn()
-    t0 = time.perf_counter()
-    for _ in range(repeat):
-        fn()
-    return (time.perf_counter() - t0) / repeat
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--cell", default="planar")
@@ -77,7 +69,7 @@ def main():
     ap.add_argument("--sort", type=int, default=None, help="1/0: force the Hilbert renumbering on/off")
     a = ap.parse_args()
 
-    from ngf.benchmark import make_cell, prepare, set_integrator
+    from ngf.benchmark import make_cell, per_call, prepare, set_integrator
     from ngf.dem.contact import P_GEOM
     from ngf.dem.output import RunRecorder
     from ngf.dem.run import schedule
@@ -100,24 +92,25 @@ def main():
     s2 = copy.deepcopy(sim)
     st2, nl2 = s2.st, s2.nl
     rep = max(50, a.steps // 10)
-    t_forces_frozen = timed(lambda: s2.compute_forces(), rep)
+    t_forces_frozen = per_call(lambda: s2.compute_forces(), rep)
     s3 = copy.deepcopy(sim)
     a3 = s3.st
-    t_integ = timed(lambda: integration_only(s3.integ, 10, a3.n_flow, s3.p, a3.x, a3.y, a3.vx,
+    t_integ = per_call(lambda: integration_only(s3.integ, 10, a3.n_flow, s3.p, a3.x, a3.y, a3.vx,
                                              a3.vy, a3.w, a3.ax, a3.ay, a3.aw, a3.bx, a3.by,
                                              a3.bw, a3.fx * 0, a3.fy * 0, a3.tq * 0, a3.inv_m,
                                              a3.inv_i), rep // 10 + 1) / 10
     geom = int(s2.p[P_GEOM])
     W = s2.W.copy()
-    t_walls = timed(lambda: (move_walls(geom, st2.x, st2.y, st2.vx, st2.vy, st2.w, st2.ranges, W,
+    t_walls = per_call(lambda: (move_walls(geom, st2.x, st2.y, st2.vx, st2.vy, st2.w, st2.ranges, W,
                                         s2.wp, 0.0),
                              wall_loads(geom, st2.x, st2.y, st2.fx, st2.fy, st2.ranges, W)), rep)
     lim2 = (0.5 * s2.skin) ** 2
-    t_check = timed(lambda: over_skin(st2.x, st2.y, nl2.xref, nl2.yref, lim2), rep)
-    t_build = timed(lambda: s2.rebuild(), 20)
+    t_check = per_call(lambda: over_skin(st2.x, st2.y, nl2.xref, nl2.yref, lim2), rep)
+    t_build = per_call(lambda: s2.rebuild(), 20)
     rec = RunRecorder(s2, schedule(s2.cell, s2.dt))
+    rec.start()                 # the sampler's grid (a snapshot before start has none)
     rec.record()
-    t_snap = timed(lambda: rec.snapshot(), 20)
+    t_snap = per_call(lambda: rec.snapshot(), 20)
     per_step = {
         "integration": t_integ,
         "walls": t_walls,
