@@ -280,9 +280,12 @@ def planar_seeds(out):
                                              sigma=np.array([p["mu_err"] for p in pts]))
 
             a, b = law(list(base.values())), law(mine)
+            pooled = law(list(base.values()) + mine)
             keys = ("mu_s", "mu0", "b", "C")
             dp = np.array([getattr(b, k) - getattr(a, k) for k in keys])
             T = float(dp @ np.linalg.pinv(a.cov + b.cov) @ dp)
+            A = {name: committed_annuli_A(tag, lw) for name, lw in (("committed_law", a), ("seed_law", b),
+                                                                    ("pooled_law", pooled))}
             rows.append({"row": tag, "mu_surf": committed["mu_surf"], "seed": seed, "V": [p["V"] for p in mine],
                          "z_mu": z_mu, "z_lnI": z_I,
                          "chi2_mu": float(np.sum(np.square(z_mu))), "chi2_lnI": float(np.sum(np.square(z_I))),
@@ -292,9 +295,28 @@ def planar_seeds(out):
                          "stderr_0": dict(a.stderr), "stderr_seed": dict(b.stderr),
                          "z_params": [float(d / math.hypot(a.stderr[k], b.stderr[k])) for d, k in zip(dp, keys)],
                          "T": T, "p_T": float(chi2.sf(T, 4)),
+                         "scatter_mu": math.sqrt(np.sum(np.square(z_mu)) / len(mine)),
+                         "scatter_lnI": math.sqrt(np.sum(np.square(z_I)) / len(mine)),
+                         "undetermined_seed": [k for k in keys if not (b.stderr[k] < abs(getattr(b, k)))],
+                         "law_pooled": {k: getattr(pooled, k) for k in keys}, "stderr_pooled": dict(pooled.stderr),
+                         "A_on_committed_annuli": A,
                          "grain_steps": sum(p["grain_steps"] for p in points if p["row"] == tag and p["seed"] == seed),
                          "wall_time_s": sum(p["wall_time_s"] for p in points if p["row"] == tag and p["seed"] == seed)})
     return rows
+
+
+def committed_annuli_A(tag, law):
+    """A of Table 2's annuli of a row (their committed profiles, every setting of the row's
+    calibration) with the local law ``law`` in place of the row's: what a planar law's change
+    does to A, nothing else refitted."""
+    from ngf.calibrate import fit_A
+
+    cal = _campaign(tag).calibration
+    doc = json.loads((ROOT / "table2" / tag / "result.json").read_text())
+    profiles = [{k: (np.asarray(v, float) if isinstance(v, list) else v) for k, v in p.items()}
+                for p in doc["figure_data"]["profiles"]]
+    return fit_A(law, profiles, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
+                 n_boot=0).A
 
 
 def committed_batches(tag):
@@ -525,13 +547,28 @@ def write_md(out):
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     if out.get("planar"):
         lines += ["", "## The planar law: a second seed", "",
-                  "| μ_surf | seed | χ² of μ per point (n, p) | χ² of ln I per point (p) | z of μ_s, μ_0, b, C | "
-                  "T (p) | grain-steps | time |", "|---|---|---|---|---|---|---|---|"]
+                  "Each point of the second seed against the committed one (z: the difference over the two "
+                  "errors combined); the scatter factor is √(χ²/n), 1 where the points' errors hold. The law "
+                  "of the seed's points alone, and of both seeds' points pooled, against the committed law "
+                  "(μ_s, μ_0, b, C ± least-squares error); A refitted on Table 2's annuli of the row with each "
+                  "law, nothing else refitted (their profiles and every setting of the row's calibration).", "",
+                  "| μ_surf | seed | χ² of μ per point (n, p) | χ² of ln I per point (p) | scatter factor μ, ln I | "
+                  "z of μ_s, μ_0, b, C | T (p) | not determined by the seed's points | committed law | "
+                  "pooled law | A: committed law, seed's, pooled | grain-steps | time |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+
+        def law(v, e):
+            return ", ".join(f"{v[k]:.3g} ± {e[k]:.2g}" for k in ("mu_s", "mu0", "b", "C"))
+
         for r in out["planar"]:
-            lines.append(f"| {r['mu_surf']:g} | {r['seed']} | {r['chi2_mu']:.1f} ({r['n']}, {r['p_mu']:.2f}) | "
-                         f"{r['chi2_lnI']:.1f} ({r['p_lnI']:.2f}) | "
+            A = r.get("A_on_committed_annuli", {})
+            lines.append(f"| {r['mu_surf']:g} | {r['seed']} | {r['chi2_mu']:.1f} ({r['n']}, {r['p_mu']:.2g}) | "
+                         f"{r['chi2_lnI']:.1f} ({r['p_lnI']:.2g}) | {r['scatter_mu']:.2f}, {r['scatter_lnI']:.2f} | "
                          + ", ".join(f"{z:+.1f}" for z in r["z_params"])
-                         + f" | {r['T']:.1f} ({r['p_T']:.2f}) | {r['grain_steps']:.3g} | {r['wall_time_s']:.0f} s |")
+                         + f" | {r['T']:.1f} ({r['p_T']:.2g}) | {', '.join(r['undetermined_seed']) or 'none'} | "
+                         f"{law(r['law_0'], r['stderr_0'])} | {law(r['law_pooled'], r['stderr_pooled'])} | "
+                         + ", ".join(f"{A[k]:.3f}" for k in ("committed_law", "seed_law", "pooled_law"))
+                         + f" | {r['grain_steps']:.3g} | {r['wall_time_s']:.0f} s |")
     runs = [r for row in out["rows"] for r in row["runs"]]
     lines += ["", f"Annular runs: {len(runs)}, {sum(r['grain_steps'] for r in runs):.3g} grain-steps, "
               f"{sum(r['wall_time_s'] for r in runs):.0f} s of run time; every window steady by its test: "
