@@ -305,18 +305,27 @@ def planar_seeds(out):
     return rows
 
 
+def committed_profiles(tag):
+    """Table 2's annular profiles of a row, as fit_A takes them (their window means)."""
+    doc = json.loads((ROOT / "table2" / tag / "result.json").read_text())
+    return [{k: (np.asarray(v, float) if isinstance(v, list) else v) for k, v in p.items()}
+            for p in doc["figure_data"]["profiles"]]
+
+
+def fit_without_interval(law, profiles, cal):
+    """A of ``profiles`` with the local law ``law`` and the calibration ``cal``'s settings, no
+    interval (an A needs no batches)."""
+    from ngf.calibrate import fit_A
+
+    return fit_A(law, profiles, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
+                 n_boot=0).A
+
+
 def committed_annuli_A(tag, law):
     """A of Table 2's annuli of a row (their committed profiles, every setting of the row's
     calibration) with the local law ``law`` in place of the row's: what a planar law's change
     does to A, nothing else refitted."""
-    from ngf.calibrate import fit_A
-
-    cal = _campaign(tag).calibration
-    doc = json.loads((ROOT / "table2" / tag / "result.json").read_text())
-    profiles = [{k: (np.asarray(v, float) if isinstance(v, list) else v) for k, v in p.items()}
-                for p in doc["figure_data"]["profiles"]]
-    return fit_A(law, profiles, I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]),
-                 n_boot=0).A
+    return fit_without_interval(law, committed_profiles(tag), _campaign(tag).calibration)
 
 
 def committed_batches(tag):
@@ -329,21 +338,13 @@ def committed_seed0(tag, loc, cal):
     profiles (their window means: an A needs no batches)."""
     from scipy.stats import t as student_t
 
-    from ngf.calibrate import fit_A
-
-    doc = json.loads((ROOT / "table2" / tag / "result.json").read_text())
-    A = doc["result"]["A"]
+    A = json.loads((ROOT / "table2" / tag / "result.json").read_text())["result"]["A"]
     lo, hi = A["interval"]
     se = math.log(hi / lo) / 2 / float(student_t.ppf((1 + LEVEL) / 2, committed_batches(tag) - 1))
-    alone = {}
-    for p in doc["figure_data"]["profiles"]:
-        prof = {k: (np.asarray(v, float) if isinstance(v, list) else v) for k, v in p.items()}
-        r = fit_A(loc, [prof], I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]), n_boot=0)
-        alone[f"{p['R']:g}"] = r.A
-    joint = fit_A(loc, [{k: (np.asarray(v, float) if isinstance(v, list) else v) for k, v in p.items()}
-                        for p in doc["figure_data"]["profiles"]],
-                  I_range=tuple(cal["I_range"]), bc=cal["bc"], A_bounds=tuple(cal["A_bounds"]), n_boot=0)
-    return {"A": A["A"], "interval": [lo, hi], "se_lnA": se, "alone": alone, "A_refitted": joint.A}
+    profiles = committed_profiles(tag)
+    alone = {f"{p['R']:g}": fit_without_interval(loc, [p], cal) for p in profiles}
+    return {"A": A["A"], "interval": [lo, hi], "se_lnA": se, "alone": alone,
+            "A_refitted": fit_without_interval(loc, profiles, cal)}
 
 
 def cmd_analyse(args):

@@ -832,6 +832,12 @@ def _check_batches(batch_travel, th):
             "(merge the blocks into fewer batches, or average longer)"]
 
 
+def annulus_name(R):
+    """How a verdict of :func:`assess` names the annulus of inner radius ``R`` (its runs'
+    stationarity and batches)."""
+    return f"the annulus R = {R:g}"
+
+
 def batch_travel(ds, batches=0):
     """The wall travel [d] of one batch of an annular run's window, the unit its interval
     resamples: its blocks, or, with ``0 < batches <`` its blocks, the batches

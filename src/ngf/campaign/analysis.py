@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 
-from ngf.calibrate import FitStatus, annular_profile, batch_travel, fit_A, planar_point  # noqa: F401  (public here too)
+from ngf.calibrate import FitStatus, annular_profile, annulus_name, batch_travel, fit_A, planar_point  # noqa: F401  (public here too)
 from ngf.campaign.cache import load_verified, run_path
 from ngf.campaign.spec import AVERAGES, INTERVALS, is_calibration  # noqa: F401  (AVERAGES: public here too)
 from ngf.errors import ParameterError
@@ -205,7 +205,7 @@ def _analyse_material(campaign, folder, mat, specs):
     loc, local = fit_local([p for p, _ in planar])
     res = {"material": dict(mat), "mu_surf": mat["mu_surf"], "planar": [p for p, _ in planar],
            "local": local, "annular": [a for a, _ in annular]}
-    batches = [(f"the annulus R = {s['R']:g}", batch_travel(ds, cal["batches"])) for s, ds in annular]
+    batches = [(annulus_name(s["R"]), batch_travel(ds, cal["batches"])) for s, ds in annular]
     A = _calibrate_A(res, loc, _usable(profiles), cal, seed, batches=batches)
     if loc is not None and profiles:
         res["spread"] = spread_about_local(loc, profiles, tuple(cal["I_range"]))
@@ -282,7 +282,7 @@ def _steadiness(res):
     """(which run, whether it passed its stationarity test) for every calibration run of a
     material's result, the annuli first: what :meth:`~ngf.calibrate.CalibrationResult.assess`
     weighs."""
-    steady = [(f"the annulus R = {a['R']:g}", a["steady"]) for a in res["annular"]]
+    steady = [(annulus_name(a["R"]), a["steady"]) for a in res["annular"]]
     return steady + [(f"the planar run V = {p['V']:g}", p["steady"]) for p in res["planar"]]
 
 

@@ -34,6 +34,11 @@ def register(sub):
     p.set_defaults(func=main)
 
 
+def _warmup(args, annular):
+    """--warmup, or its default: 2 time units for an annulus, 10 for a planar cell."""
+    return args.warmup if args.warmup is not None else (2.0 if annular else 10.0)
+
+
 #: the study's cells ``ngf bench --cells`` runs: its planar cell and Table 1's three annuli
 STUDY_CELLS = ("planar", "R25", "R50", "R100")
 
@@ -72,7 +77,7 @@ def cells_main(args):
     for name, spec in study_cells(args.cells or list(STUDY_CELLS), args.mu_surf,
                                   0.5 if args.V is None else args.V):
         mat, cell = build(spec)
-        warmup = args.warmup if args.warmup is not None else (10.0 if spec["kind"] == "planar" else 2.0)
+        warmup = _warmup(args, spec["kind"] == "annular")
         sim = prepare(cell, mat, warmup=warmup, threads=threads_from(args.threads),
                       dt_fraction=spec["dt_fraction"], skin=spec["skin"])
         res = {"cell": name, "V": cell.V, "mu_surf": mat.mu_surf, "dt_fraction": spec["dt_fraction"],
@@ -100,7 +105,7 @@ def main(args):
     check_choice("cell", args.cell, ("planar", "annular"))
     annular = args.cell == "annular"
     steps = args.steps if args.steps is not None else (2000 if annular else 10000)
-    warmup = args.warmup if args.warmup is not None else (2.0 if annular else 10.0)
+    warmup = _warmup(args, annular)
     check_number("steps", steps, 1, 10**9, integer=True)
     check_number("repeats", args.repeats, 1, 100, integer=True)
     check_number("warmup", warmup, 0.0, 1e6)

@@ -102,7 +102,7 @@ def _load_local(path):
 
 
 def fit_A(args):
-    from ngf.calibrate import annular_profile, batch_travel, fit_A as fit
+    from ngf.calibrate import annular_profile, annulus_name, batch_travel, fit_A as fit
     from ngf.io import jsonable
 
     import numpy as np
@@ -122,9 +122,9 @@ def fit_A(args):
         prof, summ, _ = annular_profile(ds, n_boot=args.n_boot if method == "t" else 0, seed=sd, batches=args.batches)
         profiles.append(prof)
         summaries.append(summ)
-        batches.append((f"the annulus R = {summ['R']:g}", batch_travel(ds, args.batches)))
+        batches.append((annulus_name(summ["R"]), batch_travel(ds, args.batches)))
     res = fit(loc, profiles, I_range=tuple(args.I_range), bc=args.bc, n_boot=args.n_boot, interval_method=method)
-    verdict = res.assess(steady=[(f"the annulus R = {s['R']:g}", s["steady"]) for s in summaries],
+    verdict = res.assess(steady=[(annulus_name(s["R"]), s["steady"]) for s in summaries],
                          batch_travel=batches)
     out = {**res.to_dict(), "interval_method": args.interval, "batches": args.batches,
            "verdict": verdict["verdict"], "reasons": verdict["reasons"], "summary": verdict["summary"],
