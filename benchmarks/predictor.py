@@ -32,11 +32,15 @@ from ngf.dem.pairs import list_rows
 
 
 @nb.njit(cache=True)
-def rows_without_stores(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft, fx, fy,
-                        tq, p):
+def rows_without_stores(g, pr, p):
     """pairs.list_forces without the per-pair F_n, F_t stores (timing only)."""
-    return list_rows(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn, ft, fx, fy, tq,
-                     p, False)
+    return list_rows(g, pr, p, False)
+
+
+def frozen(part):
+    """A copy of a named part of the state (ngf.dem.parts), every array copied."""
+    return type(part)(*(np.array(v, copy=True) if isinstance(v, np.ndarray) else v
+                        for v in part))
 
 
 def main():
@@ -54,18 +58,16 @@ def main():
     snaps = []
     for _ in range(4):
         sim.advance(3000)
-        st, nl = sim.st, sim.nl
-        arrays = [st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum,
-                  nl.gn, nl.hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, sim.p, nl.bs, nl.cstart,
-                  nl.colpos, sim._col, nl.row, nl.tl, nl.racc]
-        snaps.append([np.array(v, copy=True) for v in arrays])
-    same = [[np.array(v, copy=True) for v in snaps[0]] for _ in range(4)]
+        snaps.append((sim.st.grains(), sim.nl.pairs(), sim.plan.parts()))
+    snaps = [[frozen(v) for v in s] for s in snaps]
+    same = [[frozen(v) for v in snaps[0]] for _ in range(4)]
     nf = sim.st.n_flow
 
     def call(s, kernel):
+        g, pr, bk = s
         if kernel == "bare":
-            return rows_without_stores(*s[:18])
-        return block_forces(*s, kernel == "compact", True)
+            return rows_without_stores(g, pr, sim.p)
+        return block_forces(g, pr, bk._replace(compact=kernel == "compact"), sim.p, True)
 
     def per_grain(states, kernel):
         for s in states:

@@ -88,8 +88,7 @@ def forces(sim):
     st, nl = sim.st, sim.nl
     fx, fy, tq = np.zeros(st.n), np.zeros(st.n), np.zeros(st.n)
     h = np.zeros_like(nl.hist)
-    list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,
-                h, nl.fn, nl.ft, fx, fy, tq, sim.p)
+    list_forces(st.grains()._replace(fx=fx, fy=fy, tq=tq), nl.pairs()._replace(hist=h), sim.p)
     return fx, fy, tq
 
 

@@ -35,7 +35,7 @@ def test_one_and_two_threads_agree_bitwise(cell, integrator, compact):
     b = stepped(cell, integrator, 2, compact=compact)
     assert a.threads == 1 and b.threads == 2
     assert a.nl.builds > 3 and a.nl.builds == b.nl.builds
-    assert len(a.blocks) > 2 and a.nl.nslots > 10
+    assert a.plan.n_blocks > 1 and a.plan.nslots > 10
     for name in STATE:
         np.testing.assert_array_equal(getattr(a.st, name), getattr(b.st, name), err_msg=name)
     np.testing.assert_array_equal(a.W, b.W)
@@ -52,7 +52,7 @@ def test_compact_and_row_kernels_agree_bitwise(cell, integrator):
     a = stepped(cell, integrator, 1, compact=False)
     b = stepped(cell, integrator, 1, compact=True)
     assert not a.compact and b.compact
-    assert a.nl.builds > 3 and len(a.blocks) > 2 and a.nl.nslots > 10
+    assert a.nl.builds > 3 and a.plan.n_blocks > 1 and a.plan.nslots > 10
     for name in STATE:
         np.testing.assert_array_equal(getattr(a.st, name), getattr(b.st, name), err_msg=name)
     np.testing.assert_array_equal(a.acc, b.acc)
@@ -97,12 +97,12 @@ def test_one_block_is_the_plain_list_kernel():
     cell = AnnularCell(R=10.0, sector=0.25, V=1.0)
     sim = Simulation(cell, Material(mu_surf=0.4), seed=3, sort=True)
     sim.advance(500)
-    assert len(sim.blocks) == 2
+    assert sim.plan.n_blocks == 1
     st, nl = sim.st, sim.nl
     h = nl.hist.copy()
     f = np.zeros((3, st.n))
-    list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,
-                h, nl.fn.copy(), nl.ft.copy(), f[0], f[1], f[2], sim.p)
+    list_forces(st.grains()._replace(fx=f[0], fy=f[1], tq=f[2]),
+                nl.pairs()._replace(hist=h, fn=nl.fn.copy(), ft=nl.ft.copy()), sim.p)
     sim.compute_forces()
     np.testing.assert_array_equal(f[0], st.fx)
     np.testing.assert_array_equal(f[1], st.fy)

@@ -132,3 +132,32 @@ def test_corrupt_newest_checkpoint_falls_back_to_the_previous(tmp_path):
     from ngf.errors import ParameterError
     with pytest.raises(ParameterError, match="made with other inputs"):
         ck.load(path, key)
+
+
+def test_a_simulation_pickled_before_the_block_plan_resumes_bitwise():
+    """A checkpoint of the code before ngf.dem.blocks.BlockPlan (the blocks, the slots and the
+    kernel choice kept on the Simulation and its NeighborList) resumes as the run goes on."""
+    import copy
+    import pickle
+
+    from ngf.dem import PlanarCell
+    from ngf.dem.run import Simulation
+    from ngf.material import Material
+
+    sim = Simulation(PlanarCell(V=1.0, gap=10, width=10, exclude=2), Material(), seed=2,
+                     block_grains=32)
+    sim.advance(400)
+    assert sim.plan.n_blocks > 1 and sim.plan.nslots > 0
+    old = copy.deepcopy(sim.__dict__)        # the attributes as the code before pickled them
+    plan = old.pop("plan")
+    old.update(blocks=plan.bs, _col=plan.col, compact=plan.compact)
+    for name in ("cstart", "colpos", "nslots", "tl", "racc", "bs"):
+        setattr(old["nl"], name, getattr(plan, name))
+    back = Simulation.__new__(Simulation)
+    back.__setstate__(pickle.loads(pickle.dumps(old)))
+    assert not hasattr(back.nl, "cstart") and back.plan.nslots == plan.nslots
+    sim.advance(600)
+    back.advance(600)
+    for name in ("x", "y", "vx", "vy", "w", "fx", "fy", "tq"):
+        np.testing.assert_array_equal(getattr(back.st, name), getattr(sim.st, name), err_msg=name)
+    np.testing.assert_array_equal(back.nl.hist, sim.nl.hist)

@@ -164,10 +164,10 @@ def test_threaded_rebuild_kernels_give_the_serial_arrays():
     sim = Simulation(AnnularCell(R=25.0, V=1.0), Material(), seed=4, block_grains=400)
     sim.set_contact_radii(1.0)
     sim.advance(300)
-    st, nl = sim.st, sim.nl
-    assert nl.bs.shape[0] - 1 >= 5
-    want_c, want_p = np.zeros_like(nl.cstart), np.zeros_like(nl.colpos)
-    nslots = cross_index(nl.start, nl.nbr, nl.bs, want_c, want_p)
+    st, nl, plan = sim.st, sim.nl, sim.plan
+    assert plan.n_blocks >= 5
+    want_c, want_p = np.zeros_like(plan.cstart), np.zeros_like(plan.colpos)
+    nslots = cross_index(nl.start, nl.nbr, plan.bs, want_c, want_p)
     crossing = want_p[:nl.npairs] >= 0
     assert 0 < nslots == crossing.sum()
     # each b's slots are its crossing pairs in increasing k
@@ -177,7 +177,7 @@ def test_threaded_rebuild_kernels_give_the_serial_arrays():
         assert slots[b == g].tolist() == list(range(want_c[g], want_c[g + 1]))
     for nseg in (1, 2, 3, 5):
         c, p = np.zeros_like(want_c), np.full_like(want_p, 7)
-        assert cross_index_threaded(nl.start, nl.nbr, nl.bs, c, p, nseg) == nslots
+        assert cross_index_threaded(nl.start, nl.nbr, plan.bs, c, p, nseg) == nslots
         np.testing.assert_array_equal(c, want_c)
         np.testing.assert_array_equal(p[:nl.npairs], want_p[:nl.npairs])
     nf = st.n_flow

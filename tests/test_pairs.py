@@ -21,8 +21,7 @@ def test_neighbor_list_forces_equal_all_pairs_forces(sim_factory):
     all_pairs_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, st.inv_m, st.body, hist, fx, fy, tq, sim.p)
     gx, gy, gt = np.zeros(n), np.zeros(n), np.zeros(n)
     h = np.zeros_like(nl.hist)
-    list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,
-                h, nl.fn, nl.ft, gx, gy, gt, sim.p)
+    list_forces(st.grains()._replace(fx=gx, fy=gy, tq=gt), nl.pairs()._replace(hist=h), sim.p)
     assert np.max(np.abs(fx)) > 10
     np.testing.assert_allclose(gx, fx, rtol=0, atol=1e-9)
     np.testing.assert_allclose(gy, fy, rtol=0, atol=1e-9)

@@ -159,12 +159,11 @@ def _kernel_parts(sim, repeats):
     and the walls' kinematics and loads of a step."""
     s = copy.deepcopy(sim)
     st = s.st
-    kc, geom, nf = _constants(s.p), int(s.p[P_GEOM]), st.n_flow
+    kc, geom = _constants(s.p), int(s.p[P_GEOM])
     close = _close_threaded if s.threads > 1 else _close_serial
-    call = per_call(lambda: advance(*s._kernel_args(0), s._counters()), 10 * repeats)
-    integ = per_call(lambda: close(nf, s.integ, True, kc, st.x, st.y, st.vx, st.vy, st.w, st.ax, st.ay,
-                                    st.aw, st.bx, st.by, st.bw, st.fx, st.fy, st.tq, st.inv_m, st.inv_i,
-                                    s.nl.xref, s.nl.yref, s.nl.cstart, s._col), repeats)
+    call = per_call(lambda: advance(*s._kernel_args(0)), 10 * repeats)
+    g, pr, bk = st.grains(), s.nl.pairs(), s.plan.parts(s.threads)
+    integ = per_call(lambda: close(s.integ, True, kc, g, pr, bk), repeats)
     walls = per_call(lambda: (move_walls(geom, st.x, st.y, st.vx, st.vy, st.w, st.ranges, s.W, s.wp, 0.0),
                                wall_loads(geom, st.x, st.y, st.fx, st.fy, st.ranges, s.W)), repeats)
     return call, integ, walls

@@ -37,7 +37,7 @@ from __future__ import annotations
 import numba as nb
 
 from ngf._compile import specialise
-from ngf.dem.blocks import gather_cross, worker_blocks
+from ngf.dem.blocks import gather_cross, worker_blocks_nostore, worker_blocks_store
 from ngf.dem.contact import P_DT, P_GEOM, P_GX, P_GY, P_SKIN
 from ngf.dem.walls import W_F1X, move_walls, wall_loads
 from ngf.dem.workshare import COUNT, reset
@@ -136,11 +136,15 @@ def _twice(f):
             for parallel, tag in ((False, "serial"), (True, "threaded"))]
 
 
-def _open(nf, integ, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, xref, yref):
+def _open(integ, kc, g, pr):
     """Steps 1–2 of every flowing grain (verlet: half kick and drift; gear3: prediction);
     returns how many are now farther than skin/2 from where the list was built.  ``kc``: the
-    step's constants (:func:`_constants`)."""
+    step's constants (:func:`_constants`); ``g``, ``pr``: the grains and the list
+    (:mod:`ngf.dem.parts`)."""
     dt, hdt, dt2, dt3, c0, c1, c3, lim2, gx, gy = kc
+    x, y, vx, vy, w, ax, ay, aw, bx, by, bw = g.x, g.y, g.vx, g.vy, g.w, g.ax, g.ay, g.aw, g.bx, g.by, g.bw
+    xref, yref = pr.xref, pr.yref
+    nf = g.ranges[0]
     over = 0
     for i in nb.prange(nf):
         if integ == VERLET:
@@ -154,32 +158,31 @@ def _open(nf, integ, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, xref, yref):
     return over
 
 
-def _forces(more, compact, ctr, bs, x, y, vx, vy, w, rad, start, row, nbr, img, rsum, gnp, hist,
-            fn, ft, fx, fy, tq, geom, p, colpos, col, tl, racc):
-    """Step 5: every block of rows, shared among the ``ctr.shape[0]`` workers
-    (:func:`ngf.dem.blocks.worker_blocks`); the per-pair F_n, F_t are written only when the
-    call ends after this step (``not more``).  Returns the number of touching pairs."""
-    nblk = bs.shape[0] - 1
+def _forces(more, g, pr, bk, geom, p):
+    """Step 5: every block of rows of the plan ``bk``, shared among the ``bk.ctr.shape[0]``
+    workers (:func:`ngf.dem.blocks.worker_blocks`); the per-pair F_n, F_t are written only when
+    the call ends after this step (``not more``).  Returns the number of touching pairs.
+
+    The phases read the parts' fields outside their ``prange`` loops or in called functions
+    only (numba loses writes through a NamedTuple's field inside a ``prange`` body:
+    :mod:`ngf.dem.blocks`)."""
+    ctr = bk.ctr
+    nblk = bk.bs.shape[0] - 1
     nw = ctr.shape[0]
     reset(ctr)
     if more:
         for t in nb.prange(nw):
-            ctr[t, COUNT] = worker_blocks(t, nblk, ctr, compact, False, bs, x, y, vx, vy, w, rad,
-                                          start, row, nbr, img, rsum, gnp, hist, fn, ft, fx, fy,
-                                          tq, geom, p, colpos, col, tl, racc)
+            ctr[t, COUNT] = worker_blocks_nostore(t, nblk, g, pr, bk, geom, p)
     else:
         for t in nb.prange(nw):
-            ctr[t, COUNT] = worker_blocks(t, nblk, ctr, compact, True, bs, x, y, vx, vy, w, rad,
-                                          start, row, nbr, img, rsum, gnp, hist, fn, ft, fx, fy,
-                                          tq, geom, p, colpos, col, tl, racc)
+            ctr[t, COUNT] = worker_blocks_store(t, nblk, g, pr, bk, geom, p)
     nc = 0
     for t in range(nw):
         nc += ctr[t, COUNT]
     return nc
 
 
-def _close(nf, integ, more, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq, inv_m,
-           inv_i, xref, yref, cstart, col):
+def _close(integ, more, kc, g, pr, bk):
     """Steps 7 and the next 1–2: add to every grain the reactions that rows of earlier blocks
     left in its slots (none with one block); then, for every flowing grain, the closing half
     kick (verlet) or the correction (gear3) and — if the call goes on (``more``) — already the
@@ -191,6 +194,11 @@ def _close(nf, integ, more, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy,
     helper 12–30× slower (numba then calls them instead of inlining them): hence two loops, and
     the helpers called here directly."""
     dt, hdt, dt2, dt3, c0, c1, c3, lim2, gx, gy = kc
+    x, y, vx, vy, w, ax, ay, aw, bx, by, bw = g.x, g.y, g.vx, g.vy, g.w, g.ax, g.ay, g.aw, g.bx, g.by, g.bw
+    fx, fy, tq, inv_m, inv_i = g.fx, g.fy, g.tq, g.inv_m, g.inv_i
+    xref, yref = pr.xref, pr.yref
+    cstart, col = bk.cstart, bk.col
+    nf = g.ranges[0]
     over = 0
     if cstart[x.shape[0]] > 0:
         for i in nb.prange(x.shape[0]):
@@ -219,12 +227,12 @@ _close_serial, _close_threaded = _twice(_close)
 
 
 @nb.njit(cache=True)
-def advance(threaded, integ, nsteps, start_at_forces,
-            x, y, vx, vy, w, ax, ay, aw, bx, by, bw, fx, fy, tq,
-            rad, inv_m, inv_i, ranges,
-            start, nbr, img, rsum, gnp, hist, fn, ft, xref, yref,
-            p, W, wp, acc, bs, cstart, colpos, col, row, tl, racc, compact, ctr):
+def advance(threaded, integ, nsteps, start_at_forces, g, pr, bk, p, W, wp, acc):
     """Advance the state by up to ``nsteps`` steps.  Returns (steps_done, status).
+
+    ``g, pr, bk``: the grains, the Verlet list and the block plan (:mod:`ngf.dem.parts`);
+    ``p``: the parameters (:mod:`ngf.dem.contact`); ``W, wp``: the wall state and its
+    parameters (:mod:`ngf.dem.walls`); ``acc``: the accumulators of the module docstring.
 
     The order of work of the module docstring, one phase a compiled function: (1–2)
     :func:`_open` the flowing grains — unless the last step of this call already did it in its
@@ -236,17 +244,19 @@ def advance(threaded, integ, nsteps, start_at_forces,
 
     ``threaded``: the phases with threads (``numba.prange`` over the workers and the grains)
     or serially — the same phases, compiled twice (:func:`_twice`), so the numbers are the
-    same, bit for bit, whatever the number of threads and whoever computes a block.
-    ``bs, cstart, colpos, col, row, tl, racc, compact``: the blocks and the kernel choice of
-    :func:`ngf.dem.blocks.block_forces`; ``ctr``: the work-sharing counters, one row per worker
-    (:func:`ngf.dem.workshare.counters`; a single worker takes every block in order).  With
-    ``compact`` the per-pair F_n, F_t (``fn, ft``) are written in the last step of the call
-    only (the state a caller sees); nothing in the step reads them.
+    same, bit for bit, whatever the number of threads and whoever computes a block.  The
+    blocks and the kernel choice are :class:`ngf.dem.blocks.BlockPlan`'s; ``bk.ctr``: the
+    work-sharing counters, one row per worker (:func:`ngf.dem.workshare.counters`; a single
+    worker takes every block in order).  With ``bk.compact`` the per-pair F_n, F_t are written
+    in the last step of the call only (the state a caller sees); nothing in the step reads
+    them.
     """
     kc = _constants(p)
     dt = kc[0]
     lim2 = kc[7]
     geom = int(p[P_GEOM])
+    x, y, vx, vy, w, fx, fy, ranges = g.x, g.y, g.vx, g.vy, g.w, g.fx, g.fy, g.ranges
+    xref, yref = pr.xref, pr.yref
     n = x.shape[0]
     nf = ranges[0]
     done = 0
@@ -257,11 +267,9 @@ def advance(threaded, integ, nsteps, start_at_forces,
         if not resume:
             if not opened:
                 if threaded:
-                    over = _open_threaded(nf, integ, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
-                                          xref, yref)
+                    over = _open_threaded(integ, kc, g, pr)
                 else:
-                    over = _open_serial(nf, integ, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
-                                        xref, yref)
+                    over = _open_serial(integ, kc, g, pr)
             move_walls(geom, x, y, vx, vy, w, ranges, W, wp, dt)
             if over == 0:
                 for i in range(nf, n):
@@ -274,17 +282,11 @@ def advance(threaded, integ, nsteps, start_at_forces,
         resume = False
         more = done + 1 < nsteps
         if threaded:
-            nc = _forces_threaded(more, compact, ctr, bs, x, y, vx, vy, w, rad, start, row, nbr,
-                                  img, rsum, gnp, hist, fn, ft, fx, fy, tq, geom, p, colpos, col,
-                                  tl, racc)
-            over = _close_threaded(nf, integ, more, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
-                                   fx, fy, tq, inv_m, inv_i, xref, yref, cstart, col)
+            nc = _forces_threaded(more, g, pr, bk, geom, p)
+            over = _close_threaded(integ, more, kc, g, pr, bk)
         else:
-            nc = _forces_serial(more, compact, ctr, bs, x, y, vx, vy, w, rad, start, row, nbr,
-                                img, rsum, gnp, hist, fn, ft, fx, fy, tq, geom, p, colpos, col,
-                                tl, racc)
-            over = _close_serial(nf, integ, more, kc, x, y, vx, vy, w, ax, ay, aw, bx, by, bw,
-                                 fx, fy, tq, inv_m, inv_i, xref, yref, cstart, col)
+            nc = _forces_serial(more, g, pr, bk, geom, p)
+            over = _close_serial(integ, more, kc, g, pr, bk)
         opened = more
         wall_loads(geom, x, y, fx, fy, ranges, W)
         acc[0] += 1.0

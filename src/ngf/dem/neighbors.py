@@ -20,7 +20,9 @@ import math
 import numba as nb
 import numpy as np
 
+from ngf._compile import specialise
 from ngf.dem.contact import damping
+from ngf.dem.parts import Pairs
 from ngf.periodic import GEOM_PLANAR, P_COS, P_GEOM, P_L, P_SIN
 
 
@@ -209,34 +211,15 @@ def _row_starts(start):
         start[a + 1] += start[a]
 
 
-@nb.njit(cache=True)
-def build_verlet_list(x, y, rad, body, skin, p, start, nbr, img):
+def _build_verlet_list(x, y, rad, body, skin, p, start, nbr, img, nseg=1):
     """Fill the CSR half list; return the number of pairs needed.
 
     If the return value exceeds ``nbr.shape[0]`` the list is incomplete (``start`` too) and
     the caller must grow the buffers and call again.  Rows are sorted by (b, image code), so
-    the list does not depend on the order in which candidates are visited.
+    the list does not depend on the order in which candidates are visited.  ``nseg``: the rows
+    of that many runs of grains, each run's partners in its own segment of the buffer (with
+    threads, in parallel); the same list.
     """
-    n = x.shape[0]
-    h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid, ss, sfree = _binned_points(
-        x, y, rad, body, skin, p)
-    cap = nbr.shape[0]
-    found = np.empty(cap, np.int32)
-    cnt = np.zeros(1, np.int64)
-    cnt[0] = _candidates(0, n, x, y, rad, body, h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid,
-                         sfree, found, 0, cap, start)
-    need = _segments_needed(1, cap, cnt)
-    if need > 0:
-        return need
-    _row_starts(start)
-    _fill_rows(0, n, 0, found, sid, ss, start, nbr, img)
-    return cnt[0]
-
-
-@nb.njit(cache=True, parallel=True)
-def build_verlet_list_threaded(x, y, rad, body, skin, p, start, nbr, img, nseg):
-    """:func:`build_verlet_list` with threads: the rows of ``nseg`` runs of grains in
-    parallel, each run's partners in its own segment of the buffer; the same list."""
     n = x.shape[0]
     h, xmin, ymin, nxc, nyc, counts, sx, sy, sr, sid, ss, sfree = _binned_points(
         x, y, rad, body, skin, p)
@@ -289,18 +272,10 @@ def _pair_data(a0, a1, old_start, old_nbr, old_hist, start, nbr, hist, perm, rad
             row[k] = a
 
 
-@nb.njit(cache=True)
-def pair_data(old_start, old_nbr, old_hist, start, nbr, hist, perm, rad, inv_m, p, rsum, gnp,
-              row):
-    """Carry the history over and fill the per-pair constants of a new list (:func:`_pair_data`)."""
-    _pair_data(0, start.shape[0] - 1, old_start, old_nbr, old_hist, start, nbr, hist, perm, rad,
-               inv_m, p, rsum, gnp, row)
-
-
-@nb.njit(cache=True, parallel=True)
-def pair_data_threaded(old_start, old_nbr, old_hist, start, nbr, hist, perm, rad, inv_m, p, rsum,
-                       gnp, row, nseg):
-    """:func:`pair_data` on ``nseg`` runs of rows in parallel; the same arrays."""
+def _pair_data_all(old_start, old_nbr, old_hist, start, nbr, hist, perm, rad, inv_m, p, rsum,
+                   gnp, row, nseg=1):
+    """Carry the history over and fill the per-pair constants of a new list (:func:`_pair_data`),
+    on ``nseg`` runs of rows (with threads, in parallel); the same arrays."""
     n = start.shape[0] - 1
     for t in nb.prange(nseg):
         _pair_data(t * n // nseg, (t + 1) * n // nseg, old_start, old_nbr, old_hist, start, nbr,
@@ -334,30 +309,15 @@ def _place_crossing(j0, j1, start, nbr, bs, fill, colpos):
                     colpos[k] = -1
 
 
-@nb.njit(cache=True)
-def cross_index(start, nbr, bs, cstart, colpos):
+def _cross_index(start, nbr, bs, cstart, colpos, nseg=1):
     """Slots of the pairs that cross blocks (row a in an earlier block than b).
 
     Grain b's slots are cstart[b] … cstart[b+1]−1, one per crossing pair with nbr[k] = b, in
     increasing k; ``colpos[k]`` is the slot of pair k (−1 for a pair inside a block).
-    Returns the number of slots.
+    Returns the number of slots.  ``nseg``: that many runs of blocks (with threads, in
+    parallel), each counting its crossing pairs per grain and placing them after those of the
+    runs before; the same slots.
     """
-    n = start.shape[0] - 1
-    nblk = bs.shape[0] - 1
-    cstart[:] = 0
-    _count_crossing(0, nblk, start, nbr, bs, cstart)
-    for i in range(n):
-        cstart[i + 1] += cstart[i]
-    fill = cstart[:-1].copy()
-    _place_crossing(0, nblk, start, nbr, bs, fill, colpos)
-    return cstart[n]
-
-
-@nb.njit(cache=True, parallel=True)
-def cross_index_threaded(start, nbr, bs, cstart, colpos, nseg):
-    """:func:`cross_index` on ``nseg`` runs of blocks in parallel (each run counts its
-    crossing pairs per grain, and places them after those of the runs before); the same
-    slots."""
     n = start.shape[0] - 1
     nblk = bs.shape[0] - 1
     cnt = np.zeros((nseg, n + 1), np.int64)
@@ -423,19 +383,8 @@ def _hilbert_grid(x, y, nf, h):
     return xmin, ymin, order
 
 
-@nb.njit(cache=True)
-def spatial_keys(x, y, nf, h):
+def _spatial_keys(x, y, nf, h):
     """Hilbert-curve keys of the flowing grains on a grid of spacing h (cache-friendly order)."""
-    xmin, ymin, order = _hilbert_grid(x, y, nf, h)
-    keys = np.empty(nf, np.int64)
-    for i in range(nf):
-        keys[i] = _hilbert_key(int((x[i] - xmin) / h), int((y[i] - ymin) / h), order)
-    return keys
-
-
-@nb.njit(cache=True, parallel=True)
-def spatial_keys_threaded(x, y, nf, h):
-    """:func:`spatial_keys` with threads; the same keys."""
     xmin, ymin, order = _hilbert_grid(x, y, nf, h)
     keys = np.empty(nf, np.int64)
     for i in nb.prange(nf):
@@ -443,15 +392,28 @@ def spatial_keys_threaded(x, y, nf, h):
     return keys
 
 
+def _twins(f, name):
+    """``f`` compiled twice (:func:`ngf._compile.specialise`): serially as ``name``, where
+    ``prange`` is a plain loop, and with threads as ``name_threaded``."""
+    return (specialise(f, name), specialise(f, f"{name}_threaded", parallel=True))
+
+
+#: the list, the history carried over, the crossing slots and the sort keys, each written once
+#: and compiled serially and with threads (the threaded ones take the number of runs ``nseg``)
+build_verlet_list, build_verlet_list_threaded = _twins(_build_verlet_list, "build_verlet_list")
+pair_data, pair_data_threaded = _twins(_pair_data_all, "pair_data")
+cross_index, cross_index_threaded = _twins(_cross_index, "cross_index")
+spatial_keys, spatial_keys_threaded = _twins(_spatial_keys, "spatial_keys")
+
+
 class NeighborList:
     """Verlet list buffers, their growth, and history carry-over.
 
     Attributes ``start, nbr, img, hist, fn, ft`` are the arrays the kernels use;
     ``rsum, gn`` per-pair constants (r_a + r_b, damping g_n); ``row`` the row of each pair;
-    ``bs, cstart, colpos`` the blocks of grains and the slots of the pairs that cross them
-    (:func:`cross_index`) and ``tl, racc`` scratch of the compact kernel
-    (:func:`ngf.dem.pairs.block_pairs`); ``xref, yref`` the positions at the last build;
-    ``builds`` counts rebuilds.
+    ``xref, yref`` the positions at the last build; ``builds`` counts rebuilds.
+    :meth:`pairs` is the kernels' view (:class:`ngf.dem.parts.Pairs`).  The blocks of the
+    force loop, which depend on the list, are :class:`ngf.dem.blocks.BlockPlan`'s.
     """
 
     def __init__(self, n, skin, capacity=None):
@@ -467,12 +429,6 @@ class NeighborList:
         self.builds = 0
         self.xref = np.zeros(n)
         self.yref = np.zeros(n)
-        self.cstart = np.zeros(n + 1, np.int64)
-        self.bs = np.array([0, n], np.int64)
-        self.colpos = np.zeros(0, np.int64)
-        self.nslots = 0
-        self.tl = np.zeros(0, np.int64)
-        self.racc = np.zeros((n, 3))
 
     def _alloc_pair_arrays(self, cap):
         self.fn = np.zeros(cap)
@@ -485,14 +441,17 @@ class NeighborList:
     def capacity(self):
         return self.nbr.shape[0]
 
-    def build(self, x, y, rad, body, p, inv_m, perm=None, blocks=None, threads=1):
+    def pairs(self):
+        """The kernels' view of the list (:class:`ngf.dem.parts.Pairs`)."""
+        return Pairs(self.start, self.row, self.nbr, self.img, self.rsum, self.gn, self.hist,
+                     self.fn, self.ft, self.xref, self.yref)
+
+    def build(self, x, y, rad, body, p, inv_m, perm=None, threads=1):
         """Rebuild from the current positions, carrying over tangential history.
 
         ``inv_m``: the inverse masses (for the per-pair constants ``rsum, gn``).  ``perm``:
         the grains were renumbered since the last build (new i = old perm[i]); history is
-        carried by the old numbers.  ``blocks``: block boundaries (grain numbers, from 0 to
-        n) for :func:`ngf.dem.blocks.block_forces`; also build the slots of crossing pairs.
-        ``threads`` > 1: build with threads (:func:`build_verlet_list_threaded`,
+        carried by the old numbers.  ``threads`` > 1: build with threads (:func:`build_verlet_list_threaded`,
         :func:`pair_data_threaded`; the same arrays).
         """
         n = x.shape[0]
@@ -525,16 +484,6 @@ class NeighborList:
         else:
             pair_data(*args)
         self.start, self.nbr, self.img, self.hist = start, nbr, img, hist
-        if blocks is not None:
-            self.bs = np.ascontiguousarray(blocks, np.int64)
-            if self.colpos.shape[0] != cap:
-                self.colpos = np.zeros(cap, np.int64)
-                self.tl = np.zeros(cap, np.int64)
-            if threads > 1:
-                self.nslots = cross_index_threaded(start, nbr, self.bs, self.cstart, self.colpos,
-                                                   min(int(threads), self.bs.shape[0] - 1))
-            else:
-                self.nslots = cross_index(start, nbr, self.bs, self.cstart, self.colpos)
         self.npairs = need
         self.builds += 1
         self.xref[:] = x

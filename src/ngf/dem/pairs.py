@@ -14,6 +14,10 @@
   grains in per-pair slots, gathered afterwards in increasing pair order
   (:func:`ngf.dem.blocks.gather_cross`).  How blocks are scheduled, serially or on threads:
   :mod:`ngf.dem.blocks`.
+
+The list kernels take the state as its named parts (:mod:`ngf.dem.parts`): the grains ``g``,
+the list ``pr`` and the block plan ``bk``; each unpacks the fields it uses into local names
+first, so its loops are the loops over plain arrays they were.
 """
 from __future__ import annotations
 
@@ -62,16 +66,20 @@ def all_pairs_forces(x, y, vx, vy, w, rad, inv_m, body, hist, fx, fy, tq, p):
 
 
 @nb.njit(cache=True, inline="always")
-def list_pair(k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
-              fn_out, ft_out, geom, p, store):
-    """Pair k of the list for the row grain a.  Updates hist (and, if ``store``, fn_out, ft_out) at k.
+def list_pair(k, xa, ya, vxa, vya, wa, ra, g, pr, geom, p, store):
+    """Pair k of the list ``pr`` (:class:`ngf.dem.parts.Pairs`) for the row grain a, of the
+    grains ``g`` (:class:`~ngf.dem.parts.Grains`).  Updates ``pr.hist`` (and, if ``store``,
+    ``pr.fn``, ``pr.ft``) at k.
 
     Returns (touching, gx, gy, ta, gbx, gby, tb): the force (gx, gy) and torque ta on a;
     b receives the force −(gbx, gby) (rotated back to b's frame) and the torque tb.
-    r_a + r_b and g_n are the list's per-pair constants ``rsum[k]``, ``gnp[k]``; the velocities
-    and spin of b are loaded for touching pairs only, and the image is applied only where the
-    image code is not 0 (its position here; its velocity, in the annulus, after the test).
+    r_a + r_b and g_n are the list's per-pair constants ``pr.rsum[k]``, ``pr.gn[k]``; the
+    velocities and spin of b are loaded for touching pairs only, and the image is applied only
+    where the image code is not 0 (its position here; its velocity, in the annulus, after the
+    test).
     """
+    x, y, vx, vy, w, rad = g.x, g.y, g.vx, g.vy, g.w, g.rad
+    nbr, img, rsum, gnp, hist, fn_out, ft_out = pr.nbr, pr.img, pr.rsum, pr.gn, pr.hist, pr.fn, pr.ft
     b = nbr[k]
     s = img[k]
     xb = x[b]
@@ -111,10 +119,11 @@ def list_pair(k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum,
 
 
 @nb.njit(cache=True, inline="always")
-def list_rows(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out, fx, fy, tq,
-              p, store):
+def list_rows(g, pr, p, store):
     """The row loop of :func:`list_forces`; ``store``: write each pair's F_n, F_t (a constant
     of the caller, so the branch folds away)."""
+    x, y, vx, vy, w, rad, fx, fy, tq = g.x, g.y, g.vx, g.vy, g.w, g.rad, g.fx, g.fy, g.tq
+    start, nbr = pr.start, pr.nbr
     n = x.shape[0]
     geom = int(p[P_GEOM])
     for i in range(n):
@@ -133,9 +142,8 @@ def list_rows(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft
         fya = 0.0
         tqa = 0.0
         for k in range(start[a], start[a + 1]):
-            ok, gx, gy, ta, gbx, gby, tb = list_pair(
-                k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
-                fn_out, ft_out, geom, p, store)
+            ok, gx, gy, ta, gbx, gby, tb = list_pair(k, xa, ya, vxa, vya, wa, ra, g, pr, geom, p,
+                                                     store)
             if ok:
                 ncontact += 1
                 b = nbr[k]
@@ -152,22 +160,24 @@ def list_rows(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft
 
 
 @nb.njit(cache=True)
-def list_forces(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out,
-                fx, fy, tq, p):
-    """Forces and torques from the list (serial).  Returns the number of touching pairs."""
-    return list_rows(x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out, fx,
-                     fy, tq, p, True)
+def list_forces(g, pr, p):
+    """Forces and torques of the grains ``g`` from the list ``pr`` (serial), the per-pair F_n, F_t
+    stored.  Returns the number of touching pairs."""
+    return list_rows(g, pr, p, True)
 
 
 @nb.njit(cache=True, inline="always")
-def block_rows(j, bs, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn_out, ft_out,
-               fx, fy, tq, geom, p, colpos, col):
-    """The rows of block j (grains bs[j] … bs[j+1]−1), as :func:`list_forces` does them.
+def block_rows(j, g, pr, bk, geom, p):
+    """The rows of block j of the plan ``bk`` (:class:`ngf.dem.parts.Blocks`; grains bs[j] …
+    bs[j+1]−1), as :func:`list_forces` does them.
 
     Reactions on grains of the same block are added at once; those on grains of later blocks
     go to their slot ``colpos[k]`` of ``col`` (zeros for open pairs), for :func:`gather_cross`.
     Only this block's grains are written, so blocks can run in parallel.
     """
+    x, y, vx, vy, w, rad, fx, fy, tq = g.x, g.y, g.vx, g.vy, g.w, g.rad, g.fx, g.fy, g.tq
+    start, nbr = pr.start, pr.nbr
+    bs, colpos, col = bk.bs, bk.colpos, bk.col
     lo = bs[j]
     hi = bs[j + 1]
     for i in range(lo, hi):
@@ -186,9 +196,8 @@ def block_rows(j, bs, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn
         fya = 0.0
         tqa = 0.0
         for k in range(start[a], start[a + 1]):
-            ok, gx, gy, ta, gbx, gby, tb = list_pair(
-                k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gnp, hist,
-                fn_out, ft_out, geom, p, True)
+            ok, gx, gy, ta, gbx, gby, tb = list_pair(k, xa, ya, vxa, vya, wa, ra, g, pr, geom, p,
+                                                     True)
             b = nbr[k]
             if ok:
                 nc += 1
@@ -211,8 +220,7 @@ def block_rows(j, bs, x, y, vx, vy, w, rad, start, nbr, img, rsum, gnp, hist, fn
 
 
 @nb.njit(cache=True, inline="always")
-def block_pairs(j, bs, x, y, vx, vy, w, rad, start, row, nbr, img, rsum, gnp, hist, fn_out, ft_out,
-                fx, fy, tq, geom, p, colpos, col, tl, racc, store):
+def block_pairs(j, g, pr, bk, geom, p, store):
     """:func:`block_rows` for large cells: the same numbers, without data-dependent branches.
 
     Pass 1 runs over the block's pairs in one flat loop (``row[k]`` is the row of pair k) and
@@ -225,6 +233,10 @@ def block_pairs(j, bs, x, y, vx, vy, w, rad, start, row, nbr, img, rsum, gnp, hi
     In the row kernel the end of each short row and the touching test are branches that the
     predictor learns only for a few thousand pairs; here neither is a branch.
     """
+    x, y, vx, vy, w, rad, fx, fy, tq = g.x, g.y, g.vx, g.vy, g.w, g.rad, g.fx, g.fy, g.tq
+    start, row, nbr, img, rsum, hist, fn_out, ft_out = (pr.start, pr.row, pr.nbr, pr.img, pr.rsum,
+                                                        pr.hist, pr.fn, pr.ft)
+    bs, colpos, col, tl, racc = bk.bs, bk.colpos, bk.col, bk.tl, bk.racc
     lo = bs[j]
     hi = bs[j + 1]
     for i in range(lo, hi):
@@ -266,9 +278,8 @@ def block_pairs(j, bs, x, y, vx, vy, w, rad, start, row, nbr, img, rsum, gnp, hi
     for u in range(k0, m):
         k = tl[u]
         a = row[k]
-        ok, gx, gy, ta, gbx, gby, tb = list_pair(
-            k, x[a], y[a], vx[a], vy[a], w[a], rad[a], x, y, vx, vy, w, rad, nbr, img, rsum, gnp,
-            hist, fn_out, ft_out, geom, p, store)
+        ok, gx, gy, ta, gbx, gby, tb = list_pair(k, x[a], y[a], vx[a], vy[a], w[a], rad[a], g, pr,
+                                                 geom, p, store)
         racc[a, 0] += gx
         racc[a, 1] += gy
         racc[a, 2] += ta

@@ -34,7 +34,7 @@ import time
 import numpy as np
 
 from ngf.dem import checkpoint as ck
-from ngf.dem.blocks import block_forces, block_forces_threaded
+from ngf.dem.blocks import BlockPlan, block_forces, block_forces_threaded
 from ngf.dem.contact import LAYOUT, P_GX, P_GY, from_layout1, pack_params
 from ngf.dem.health import check as check_health, check_time_step
 from ngf.dem.integrators import ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD, advance
@@ -42,7 +42,6 @@ from ngf.dem.neighbors import NeighborList, pair_rows, spatial_keys, spatial_key
 from ngf.dem.output import RunRecorder
 from ngf.dem.pairs import list_forces
 from ngf.dem.walls import wall_loads
-from ngf.dem.workshare import counters
 from ngf.errors import ParameterError, check_choice, check_number
 from ngf.material import DT_FRACTION, check_dt_fraction
 from ngf.measure import stationarity as measure_stationarity   # called through the module: a patch of it reaches the run
@@ -176,11 +175,9 @@ class Simulation:
         if sort is None:
             sort = cell.sorts and state.n_flow >= SORT_MIN_GRAINS
         self.sort = bool(sort)
-        self.compact = bool(state.n_flow >= COMPACT_MIN_GRAINS if compact is None else compact)
+        compact = bool(state.n_flow >= COMPACT_MIN_GRAINS if compact is None else compact)
         self.nl = NeighborList(state.n, self.skin)
-        nb_ = max(1, state.n // int(block_grains))
-        self.blocks = np.array([j * state.n // nb_ for j in range(nb_ + 1)], np.int64)
-        self._col = np.zeros((0, 3))
+        self.plan = BlockPlan(state.n, max(1, state.n // int(block_grains)), compact)
         self.acc = np.zeros(N_ACC)
         self.step = 0
         self._resume = False
@@ -189,20 +186,37 @@ class Simulation:
         self._prime_forces()
 
     def __setstate__(self, state):
-        """Unpickling (checkpoints): also a Simulation pickled before the compact kernel."""
+        """Unpickling (checkpoints): also a Simulation pickled before the compact kernel, or
+        before the block plan had its own object (:class:`ngf.dem.blocks.BlockPlan`)."""
         self.__dict__.update(state)
         if "p_layout" not in state:     # pickled before the parameter array had named blocks
             self.p = from_layout1(self.p)
             self.p_layout = LAYOUT
         nl = self.nl
-        if "compact" not in state:
-            self.compact = self.st.n_flow >= COMPACT_MIN_GRAINS
         if not hasattr(nl, "row"):
             nl.row = np.zeros(nl.nbr.shape[0], np.int64)
             pair_rows(nl.start, nl.row)
-            nl.tl = np.zeros(nl.nbr.shape[0], np.int64)
-            nl.racc = np.zeros((self.st.n, 3))
-        self._col[:] = 0.0      # between force evaluations every slot is zero
+        if "plan" not in state:         # the blocks were the Simulation's and the list's
+            compact = state.get("compact", self.st.n_flow >= COMPACT_MIN_GRAINS)
+            plan = BlockPlan(self.st.n, len(state["blocks"]) - 1, compact)
+            plan.bs = state["blocks"]
+            for name in ("cstart", "colpos", "nslots", "tl", "racc"):
+                if hasattr(nl, name):
+                    setattr(plan, name, getattr(nl, name))
+                    delattr(nl, name)
+            if plan.tl.shape[0] != nl.capacity:
+                plan.tl = np.zeros(nl.capacity, np.int64)
+            plan.col = state["_col"]
+            nl.__dict__.pop("bs", None)
+            for name in ("blocks", "_col", "compact"):
+                self.__dict__.pop(name, None)
+            self.plan = plan
+        self.plan.col[:] = 0.0      # between force evaluations every slot is zero
+
+    @property
+    def compact(self):
+        """The force kernel without data-dependent branches (:func:`ngf.dem.pairs.block_pairs`)."""
+        return self.plan.compact
 
     def rebuild(self):
         """Wrap into the cell, renumber along the Hilbert curve (``sort``), rebuild the list."""
@@ -217,19 +231,15 @@ class Simulation:
             if np.any(order != np.arange(nf)):
                 perm = np.concatenate([order, np.arange(nf, st.n)])
                 st.permute(perm, self.threads)
-        nl = self.nl
-        nl.build(st.x, st.y, st.rad, st.body, self.p, inv_m=st.inv_m, perm=perm,
-                 blocks=self.blocks, threads=self.threads)
-        if self._col.shape[0] < nl.nslots:
-            self._col = np.zeros((int(nl.nslots * 1.25) + 16, 3))
-        self._col[:nl.nslots] = 0.0     # the kernels keep the slots of open pairs at zero
+        self.nl.build(st.x, st.y, st.rad, st.body, self.p, inv_m=st.inv_m, perm=perm,
+                      threads=self.threads)
+        self.plan.update(self.nl, self.threads)
 
     def _prime_forces(self):
         """Forces (and accelerations) of the initial state, without moving."""
         st, nl = self.st, self.nl
-        hist = nl.hist.copy()  # the priming evaluation must not advance the history
-        list_forces(st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum,
-                    nl.gn, hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, self.p)
+        # the priming evaluation must not advance the history
+        list_forces(st.grains(), nl.pairs()._replace(hist=nl.hist.copy()), self.p)
         wall_loads(self.cell.geom, st.x, st.y, st.fx, st.fy, st.ranges, self.W)
         flow = st.body == 0
         st.ax[:] = st.fx * st.inv_m + np.where(flow, self.p[P_GX], 0.0)
@@ -238,32 +248,19 @@ class Simulation:
 
     def compute_forces(self):
         """One force evaluation at the current state, as a step does it (updates history)."""
-        st, nl = self.st, self.nl
-        args = (st.x, st.y, st.vx, st.vy, st.w, st.rad, nl.start, nl.nbr, nl.img, nl.rsum, nl.gn,
-                nl.hist, nl.fn, nl.ft, st.fx, st.fy, st.tq, self.p, nl.bs, nl.cstart, nl.colpos,
-                self._col, nl.row, nl.tl, nl.racc, self.compact, True)
+        args = (self.st.grains(), self.nl.pairs(), self.plan.parts(self.threads), self.p, True)
         if self.threads > 1:
             import numba
 
             numba.set_num_threads(self.threads)
-            return block_forces_threaded(*args, self._counters())
+            return block_forces_threaded(*args)
         return block_forces(*args)
-
-    def _counters(self):
-        """The work-sharing counters of a threaded call: one worker per thread, at most one per
-        block (ngf.dem.workshare)."""
-        return counters(min(self.threads, len(self.blocks) - 1))
 
     def _kernel_args(self, nsteps):
         """The arguments of one call of the engine's kernel (:func:`ngf.dem.integrators.advance`,
-        up to ``nsteps`` steps) but the work-sharing counters."""
-        st, nl = self.st, self.nl
-        return (self.threads > 1, self.integ, nsteps, self._resume,
-                st.x, st.y, st.vx, st.vy, st.w, st.ax, st.ay, st.aw, st.bx, st.by, st.bw,
-                st.fx, st.fy, st.tq, st.rad, st.inv_m, st.inv_i, st.ranges,
-                nl.start, nl.nbr, nl.img, nl.rsum, nl.gn, nl.hist, nl.fn, nl.ft, nl.xref,
-                nl.yref, self.p, self.W, self.wp, self.acc, nl.bs, nl.cstart, nl.colpos,
-                self._col, nl.row, nl.tl, nl.racc, self.compact)
+        up to ``nsteps`` steps): the state in its named parts (:mod:`ngf.dem.parts`)."""
+        return (self.threads > 1, self.integ, nsteps, self._resume, self.st.grains(),
+                self.nl.pairs(), self.plan.parts(self.threads), self.p, self.W, self.wp, self.acc)
 
     def advance(self, nsteps):
         """Advance exactly ``nsteps`` whole steps, rebuilding the list as needed."""
@@ -273,7 +270,7 @@ class Simulation:
 
             numba.set_num_threads(self.threads)
         while left > 0:
-            done, status = advance(*self._kernel_args(left), self._counters())
+            done, status = advance(*self._kernel_args(left))
             left -= done
             self.step += done
             self._resume = status == REBUILD

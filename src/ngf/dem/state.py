@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
+from ngf.dem.parts import Grains
 from ngf.periodic import image_of
 
 
@@ -51,6 +52,12 @@ class State:
     @property
     def n(self):
         return self.x.shape[0]
+
+    def grains(self):
+        """The kernels' view of the grains (:class:`ngf.dem.parts.Grains`): these arrays."""
+        return Grains(self.x, self.y, self.vx, self.vy, self.w, self.ax, self.ay, self.aw,
+                      self.bx, self.by, self.bw, self.fx, self.fy, self.tq, self.rad, self.inv_m,
+                      self.inv_i, self.ranges)
 
     def permute(self, perm, threads=1):
         """Renumber the grains in place: new grain i is old grain perm[i] (every per-grain
