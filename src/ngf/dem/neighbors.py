@@ -241,14 +241,14 @@ def _build_verlet_list(x, y, rad, body, skin, p, start, nbr, img, nseg=1):
 
 @nb.njit(cache=True, inline="always")
 def _pair_data(a0, a1, old_start, old_nbr, old_hist, start, nbr, hist, perm, rad, inv_m, p, rsum,
-               gnp, row):
+               gn, row):
     """The per-pair arrays of rows a0 … a1−1 of a new list.
 
     ``hist``: the tangential history carried over from the old list, across a renumbering
     (new grain i was old grain ``perm[i]``): the new pair (a, b) is looked up in the old
     row of min(perm[a], perm[b]).  A pair is identified by its two grains, not its image
     code, so a contact whose grain crossed the periodic seam keeps its history; a new pair
-    starts at 0.  ``rsum, gnp``: the constants of the contact law between rebuilds,
+    starts at 0.  ``rsum, gn``: the constants of the contact law between rebuilds,
     r_a + r_b and g_n(m_eff).  ``row``: the row of each pair (the flat pass of the compact
     kernel).
     """
@@ -268,18 +268,18 @@ def _pair_data(a0, a1, old_start, old_nbr, old_hist, start, nbr, hist, perm, rad
                     break
             hist[k] = h
             rsum[k] = ra + rad[b]
-            gnp[k] = damping(ima, inv_m[b], p)
+            gn[k] = damping(ima, inv_m[b], p)
             row[k] = a
 
 
 def _pair_data_all(old_start, old_nbr, old_hist, start, nbr, hist, perm, rad, inv_m, p, rsum,
-                   gnp, row, nseg=1):
+                   gn, row, nseg=1):
     """Carry the history over and fill the per-pair constants of a new list (:func:`_pair_data`),
     on ``nseg`` runs of rows (with threads, in parallel); the same arrays."""
     n = start.shape[0] - 1
     for t in nb.prange(nseg):
         _pair_data(t * n // nseg, (t + 1) * n // nseg, old_start, old_nbr, old_hist, start, nbr,
-                   hist, perm, rad, inv_m, p, rsum, gnp, row)
+                   hist, perm, rad, inv_m, p, rsum, gn, row)
 
 
 @nb.njit(cache=True, inline="always")

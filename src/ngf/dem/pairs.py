@@ -79,7 +79,7 @@ def list_pair(k, xa, ya, vxa, vya, wa, ra, g, pr, geom, p, store):
     test).
     """
     x, y, vx, vy, w, rad = g.x, g.y, g.vx, g.vy, g.w, g.rad
-    nbr, img, rsum, gnp, hist, fn_out, ft_out = pr.nbr, pr.img, pr.rsum, pr.gn, pr.hist, pr.fn, pr.ft
+    nbr, img, rsum, gn, hist, fn_out, ft_out = pr.nbr, pr.img, pr.rsum, pr.gn, pr.hist, pr.fn, pr.ft
     b = nbr[k]
     s = img[k]
     xb = x[b]
@@ -108,7 +108,7 @@ def list_pair(k, xa, ya, vxa, vya, wa, ra, g, pr, geom, p, store):
         sn = p[P_SIN] if s > 0 else -p[P_SIN]
         vxb, vyb = c * vxb - sn * vyb, sn * vxb + c * vyb
     nx, ny, delta, la, lb, vn, vt = frame(dx, dy, r2, rs, vxa - vxb, vya - vyb, wa, w[b], ra, rad[b])
-    fn, ft, xi = law(delta, vn, vt, gnp[k], hist[k], p)
+    fn, ft, xi = law(delta, vn, vt, gn[k], hist[k], p)
     hist[k] = xi
     if store:
         fn_out[k] = fn
