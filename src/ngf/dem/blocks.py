@@ -99,9 +99,17 @@ def _rows(g, pr, bk, p):
     nc = 0
     for j in range(bk.bs.shape[0] - 1):
         nc += block_rows(j, g, pr, bk, geom, p)
-    for i in range(g.x.shape[0]):
-        gather_cross(i, bk.cstart, bk.col, g.fx, g.fy, g.tq)
+    _gather_all(g, bk)
     return nc
+
+
+@nb.njit(cache=True, inline="always")
+def _gather_all(g, bk):
+    """:func:`gather_cross` of every grain, serially (the fields read once, outside the loop:
+    see :func:`ngf.dem.pairs.list_pair`)."""
+    cstart, col, fx, fy, tq = bk.cstart, bk.col, g.fx, g.fy, g.tq
+    for i in range(fx.shape[0]):
+        gather_cross(i, cstart, col, fx, fy, tq)
 
 
 @nb.njit(cache=True, inline="always")
@@ -110,8 +118,7 @@ def _pair_blocks(store, g, pr, bk, p):
     nc = 0
     for j in range(bk.bs.shape[0] - 1):
         nc += block_pairs(j, g, pr, bk, geom, p, store)
-    for i in range(g.x.shape[0]):
-        gather_cross(i, bk.cstart, bk.col, g.fx, g.fy, g.tq)
+    _gather_all(g, bk)
     return nc
 
 

@@ -66,20 +66,24 @@ def all_pairs_forces(x, y, vx, vy, w, rad, inv_m, body, hist, fx, fy, tq, p):
 
 
 @nb.njit(cache=True, inline="always")
-def list_pair(k, xa, ya, vxa, vya, wa, ra, g, pr, geom, p, store):
-    """Pair k of the list ``pr`` (:class:`ngf.dem.parts.Pairs`) for the row grain a, of the
-    grains ``g`` (:class:`~ngf.dem.parts.Grains`).  Updates ``pr.hist`` (and, if ``store``,
-    ``pr.fn``, ``pr.ft``) at k.
+def list_pair(k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gn, hist,
+              fn_out, ft_out, geom, p, store):
+    """Pair k of the list for the row grain a: the arrays of the grains (``x … rad``) and of
+    the list (``nbr … ft_out``), which its callers unpack from the parts once per block.
+    Updates hist (and, if ``store``, fn_out, ft_out) at k.
 
     Returns (touching, gx, gy, ta, gbx, gby, tb): the force (gx, gy) and torque ta on a;
     b receives the force −(gbx, gby) (rotated back to b's frame) and the torque tb.
-    r_a + r_b and g_n are the list's per-pair constants ``pr.rsum[k]``, ``pr.gn[k]``; the
+    r_a + r_b and g_n are the list's per-pair constants ``rsum[k]``, ``gn[k]``; the
     velocities and spin of b are loaded for touching pairs only, and the image is applied only
     where the image code is not 0 (its position here; its velocity, in the annulus, after the
     test).
+
+    The arrays come one by one, not as the parts: a field of a NamedTuple read in a per-pair
+    helper is a new reference to its array each time, and numba's reference counts on them
+    (twice the increments of the loose arrays in the compiled block loops) made the step 4-14 %
+    slower (measured 22 Dec, ``benchmarks/engine_ab.py``; docs/performance.md section 12).
     """
-    x, y, vx, vy, w, rad = g.x, g.y, g.vx, g.vy, g.w, g.rad
-    nbr, img, rsum, gn, hist, fn_out, ft_out = pr.nbr, pr.img, pr.rsum, pr.gn, pr.hist, pr.fn, pr.ft
     b = nbr[k]
     s = img[k]
     xb = x[b]
@@ -123,7 +127,8 @@ def list_rows(g, pr, p, store):
     """The row loop of :func:`list_forces`; ``store``: write each pair's F_n, F_t (a constant
     of the caller, so the branch folds away)."""
     x, y, vx, vy, w, rad, fx, fy, tq = g.x, g.y, g.vx, g.vy, g.w, g.rad, g.fx, g.fy, g.tq
-    start, nbr = pr.start, pr.nbr
+    start, nbr, img, rsum, gn, hist, fn_out, ft_out = (pr.start, pr.nbr, pr.img, pr.rsum, pr.gn,
+                                                       pr.hist, pr.fn, pr.ft)
     n = x.shape[0]
     geom = int(p[P_GEOM])
     for i in range(n):
@@ -142,8 +147,9 @@ def list_rows(g, pr, p, store):
         fya = 0.0
         tqa = 0.0
         for k in range(start[a], start[a + 1]):
-            ok, gx, gy, ta, gbx, gby, tb = list_pair(k, xa, ya, vxa, vya, wa, ra, g, pr, geom, p,
-                                                     store)
+            ok, gx, gy, ta, gbx, gby, tb = list_pair(
+                k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gn, hist,
+                fn_out, ft_out, geom, p, store)
             if ok:
                 ncontact += 1
                 b = nbr[k]
@@ -176,7 +182,8 @@ def block_rows(j, g, pr, bk, geom, p):
     Only this block's grains are written, so blocks can run in parallel.
     """
     x, y, vx, vy, w, rad, fx, fy, tq = g.x, g.y, g.vx, g.vy, g.w, g.rad, g.fx, g.fy, g.tq
-    start, nbr = pr.start, pr.nbr
+    start, nbr, img, rsum, gn, hist, fn_out, ft_out = (pr.start, pr.nbr, pr.img, pr.rsum, pr.gn,
+                                                       pr.hist, pr.fn, pr.ft)
     bs, colpos, col = bk.bs, bk.colpos, bk.col
     lo = bs[j]
     hi = bs[j + 1]
@@ -196,8 +203,9 @@ def block_rows(j, g, pr, bk, geom, p):
         fya = 0.0
         tqa = 0.0
         for k in range(start[a], start[a + 1]):
-            ok, gx, gy, ta, gbx, gby, tb = list_pair(k, xa, ya, vxa, vya, wa, ra, g, pr, geom, p,
-                                                     True)
+            ok, gx, gy, ta, gbx, gby, tb = list_pair(
+                k, xa, ya, vxa, vya, wa, ra, x, y, vx, vy, w, rad, nbr, img, rsum, gn, hist,
+                fn_out, ft_out, geom, p, True)
             b = nbr[k]
             if ok:
                 nc += 1
@@ -234,8 +242,8 @@ def block_pairs(j, g, pr, bk, geom, p, store):
     predictor learns only for a few thousand pairs; here neither is a branch.
     """
     x, y, vx, vy, w, rad, fx, fy, tq = g.x, g.y, g.vx, g.vy, g.w, g.rad, g.fx, g.fy, g.tq
-    start, row, nbr, img, rsum, hist, fn_out, ft_out = (pr.start, pr.row, pr.nbr, pr.img, pr.rsum,
-                                                        pr.hist, pr.fn, pr.ft)
+    start, row, nbr, img, rsum, gn, hist, fn_out, ft_out = (pr.start, pr.row, pr.nbr, pr.img,
+                                                            pr.rsum, pr.gn, pr.hist, pr.fn, pr.ft)
     bs, colpos, col, tl, racc = bk.bs, bk.colpos, bk.col, bk.tl, bk.racc
     lo = bs[j]
     hi = bs[j + 1]
@@ -278,8 +286,9 @@ def block_pairs(j, g, pr, bk, geom, p, store):
     for u in range(k0, m):
         k = tl[u]
         a = row[k]
-        ok, gx, gy, ta, gbx, gby, tb = list_pair(k, x[a], y[a], vx[a], vy[a], w[a], rad[a], g, pr,
-                                                 geom, p, store)
+        ok, gx, gy, ta, gbx, gby, tb = list_pair(
+            k, x[a], y[a], vx[a], vy[a], w[a], rad[a], x, y, vx, vy, w, rad, nbr, img, rsum, gn,
+            hist, fn_out, ft_out, geom, p, store)
         racc[a, 0] += gx
         racc[a, 1] += gy
         racc[a, 2] += ta
