@@ -129,6 +129,11 @@ def test_bench_cells_runs_the_study_cell_as_a_run_steps_it(capsys):
     (["--cells", "planar", "--wall-speed", "0.3"], "wall_speed = 0.3"),
     (["--cells", "--mu-surf", "0.3"], "mu_surf = 0.3"),
     (["--cells", "planar", "--records", "0"], "records = 0"),
+    # options the study's cells do not use are refused, not ignored
+    (["--cells", "planar", "--gap", "10"], "gap = 10.0: --gap is not used with --cells"),
+    (["--cells", "R25", "--steps", "100"], "steps = 100: --steps is not used with --cells"),
+    (["--cells", "--integrator", "gear3"], "--integrator is not used with --cells"),
+    (["--records", "5"], "records = 5: --records is not used without --cells"),
 ])
 def test_bench_cells_bad_input_one_line_exit_2(args, needle, capsys):
     assert cli(["bench", *args]) == 2

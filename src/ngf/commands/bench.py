@@ -8,17 +8,17 @@ from ngf.commands.common import add_output_flags
 
 def register(sub):
     p = sub.add_parser("bench", help="DEM throughput (grain-steps/s) on a dense sheared cell")
-    p.add_argument("--cell", default="planar", help="planar | annular (default planar)")
-    p.add_argument("--gap", type=float, default=50.0, help="planar: gap [d] (default 50: about 2,500 grains)")
-    p.add_argument("--width", type=float, default=50.0, help="planar: width [d] (default 50)")
-    p.add_argument("--radius", "--R", dest="R", type=float, default=100.0,
+    p.add_argument("--cell", default=None, help="planar | annular (default planar)")
+    p.add_argument("--gap", type=float, default=None, help="planar: gap [d] (default 50: about 2,500 grains)")
+    p.add_argument("--width", type=float, default=None, help="planar: width [d] (default 50)")
+    p.add_argument("--radius", "--R", dest="R", type=float, default=None,
                    help="annular: inner radius, Table 1 (25, 50, 100; default 100: about 21,000 grains)")
     p.add_argument("--wall-speed", "--V", dest="V", type=float, default=None,
                    help="wall velocity (default 0.5 planar, 2.5 annular)")
     p.add_argument("--mu-surf", type=float, default=0.4, help="surface friction μ_surf")
     p.add_argument("--steps", type=int, default=None,
                    help="timed steps per repeat (default 10000 planar, 2000 annular)")
-    p.add_argument("--repeats", type=int, default=3, help="timed repeats; the median is reported (default 3)")
+    p.add_argument("--repeats", type=int, default=None, help="timed repeats; the median is reported (default 3)")
     p.add_argument("--warmup", type=float, default=None,
                    help="sheared warm-up before timing [sqrt(m/P_w)] (default 10 planar, 2 annular)")
     p.add_argument("--threads", default="1",
@@ -28,10 +28,27 @@ def register(sub):
                    help=f"the study's own cells instead, stepped as a run steps them, each with a profile "
                         f"of its step: {', '.join(STUDY_CELLS)} (no name: all four; the planar one at "
                         f"--wall-speed, default 0.5, one of the study's V; the material of --mu-surf)")
-    p.add_argument("--records", type=int, default=20,
+    p.add_argument("--records", type=int, default=None,
                    help="with --cells: record intervals of the cell's protocol timed (default 20)")
     add_output_flags(p, quiet="print nothing (with --json: the JSON only)")
     p.set_defaults(func=main)
+
+
+#: the options of the plain bench that --cells does not use (its cells are the study's), and
+#: the one of --cells that the plain bench does not use
+PLAIN_ONLY = {"cell": "--cell", "gap": "--gap", "width": "--width", "R": "--radius",
+              "steps": "--steps", "repeats": "--repeats", "integrator": "--integrator"}
+CELLS_ONLY = {"records": "--records"}
+
+
+def _unused(args, options, where):
+    """One clear error for an option given where it is not used (it would be ignored)."""
+    from ngf.errors import ParameterError
+
+    for dest, flag in options.items():
+        v = getattr(args, dest)
+        if v is not None:
+            raise ParameterError(f"{dest} = {v!r}: {flag} is not used {where}")
 
 
 def _warmup(args, annular):
@@ -70,7 +87,9 @@ def cells_main(args):
     from ngf.commands.common import threads_from
     from ngf.errors import check_number
 
-    check_number("records", args.records, 1, 10**6, integer=True)
+    _unused(args, PLAIN_ONLY, "with --cells (the study's own cells, verlet, as a run steps them)")
+    records = 20 if args.records is None else check_number("records", args.records, 1, 10**6,
+                                                           integer=True)
     if args.warmup is not None:
         check_number("warmup", args.warmup, 0.0, 1e6)
     out = []
@@ -81,7 +100,7 @@ def cells_main(args):
         sim = prepare(cell, mat, warmup=warmup, threads=threads_from(args.threads),
                       dt_fraction=spec["dt_fraction"], skin=spec["skin"])
         res = {"cell": name, "V": cell.V, "mu_surf": mat.mu_surf, "dt_fraction": spec["dt_fraction"],
-               "threads": sim.threads, **run_profile(sim, records=args.records)}
+               "threads": sim.threads, **run_profile(sim, records=records)}
         out.append(res)
         if not args.json and not args.quiet:
             print(f"{name:7s} {res['grain_steps_per_s']:.3g} grain-steps/s as a run "
@@ -102,15 +121,20 @@ def main(args):
 
     if args.cells is not None:
         return cells_main(args)
-    check_choice("cell", args.cell, ("planar", "annular"))
-    annular = args.cell == "annular"
+    _unused(args, CELLS_ONLY, "without --cells")
+    cell = args.cell or "planar"
+    check_choice("cell", cell, ("planar", "annular"))
+    annular = cell == "annular"
     steps = args.steps if args.steps is not None else (2000 if annular else 10000)
     warmup = _warmup(args, annular)
     check_number("steps", steps, 1, 10**9, integer=True)
-    check_number("repeats", args.repeats, 1, 100, integer=True)
+    repeats = check_number("repeats", 3 if args.repeats is None else args.repeats, 1, 100,
+                           integer=True)
     check_number("warmup", warmup, 0.0, 1e6)
-    res = throughput(cell=args.cell, gap=args.gap, width=args.width, R=args.R, V=args.V,
-                     mu_surf=args.mu_surf, steps=steps, repeats=args.repeats, warmup=warmup,
+    res = throughput(cell=cell, gap=50.0 if args.gap is None else args.gap,
+                     width=50.0 if args.width is None else args.width,
+                     R=100.0 if args.R is None else args.R, V=args.V,
+                     mu_surf=args.mu_surf, steps=steps, repeats=repeats, warmup=warmup,
                      integrators=args.integrator or ["verlet", "gear3"],
                      threads=threads_from(args.threads))
     if args.json:
