@@ -7,6 +7,8 @@ import subprocess
 import sys
 import time
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -109,7 +111,7 @@ def test_corrupt_newest_checkpoint_falls_back_to_the_previous(tmp_path):
 
     def save_then_maybe_stop(p, k, state):
         orig(p, k, state)
-        saved.append(state["sim"].step)
+        saved.append(state["sim"]["step"])
         if len(saved) == 3:
             raise Stop
     ck.save = save_then_maybe_stop
@@ -123,7 +125,7 @@ def test_corrupt_newest_checkpoint_falls_back_to_the_previous(tmp_path):
     raw[100] ^= 0xFF                                   # damage the newest
     path.write_bytes(bytes(raw))
     state = ck.load(path, key)
-    assert state["sim"].step == saved[1]              # the previous one
+    assert state["sim"]["step"] == saved[1]           # the previous one
     res = run(cell, mat, seed=1, checkpoint=path, resume=True)
     for k in ref.data_vars:
         np.testing.assert_array_equal(ref[k].values, res[k].values, err_msg=k)
@@ -134,10 +136,96 @@ def test_corrupt_newest_checkpoint_falls_back_to_the_previous(tmp_path):
         ck.load(path, key)
 
 
+def _old_layout(sim):
+    """The attributes of ``sim`` as the code before ngf.dem.blocks.BlockPlan pickled them."""
+    import copy
+
+    old = copy.deepcopy(sim.__dict__)
+    plan = old.pop("plan")
+    old.update(blocks=plan.bs, _col=plan.col, compact=plan.compact)
+    for name in ("cstart", "colpos", "nslots", "tl", "racc", "bs"):
+        setattr(old["nl"], name, getattr(plan, name))
+    return old
+
+
+class _Pickled:
+    """Pickles as a Simulation whose attributes are ``attrs`` (a format-1 checkpoint's)."""
+
+    def __init__(self, attrs):
+        self.attrs = attrs
+
+    def __reduce__(self):
+        from ngf.dem.run import Simulation
+
+        return (Simulation.__new__, (Simulation,), self.attrs)
+
+
+def test_a_format_1_checkpoint_is_converted_and_the_run_resumes_bitwise(tmp_path):
+    """A checkpoint of the code before named fields (the pickled Simulation, of the layout
+    before the block plan, and RunRecorder) is read, converted and resumed: the run ends as
+    the uninterrupted one, and its next checkpoint is format 2."""
+    import hashlib
+    import pickle
+
+    from ngf.dem import PlanarCell, run
+    from ngf.dem import checkpoint as ck
+    from ngf.dem.output import RunRecorder
+    from ngf.dem.run import Simulation
+    from ngf.errors import ParameterError
+    from ngf.material import Material
+
+    cell = PlanarCell(V=1.0, gap=10, width=10, exclude=2, travel_steady=4, travel_average=4,
+                      n_snapshots=8, n_blocks=4)
+    mat = Material()
+    ref = run(cell, mat, seed=1)
+    path = tmp_path / "x.ckpt"
+
+    class Stop(Exception):
+        pass
+    got = []
+    orig = ck.save
+
+    def save_and_stop(p, k, state):
+        got.append(state)
+        if len(got) == 4:
+            raise Stop
+    ck.save = save_and_stop
+    try:
+        with pytest.raises(Stop):
+            run(cell, mat, seed=1, checkpoint=path, checkpoint_every=0.0)
+    finally:
+        ck.save = orig
+    state = dict(got[-1])
+    sim = Simulation.from_fields(cell, mat, state["sim"])
+    rec = RunRecorder.from_fields(sim, state["rec"])
+    state.update(sim=_Pickled(_old_layout(sim)), rec=rec,
+                 key=ck.inputs_key_v1(cell, mat, 1, "verlet", 0.01, 0.3))
+    payload = pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+    path.write_bytes(ck.MAGIC_V1 + hashlib.sha256(payload).digest() + payload)
+    key = ck.inputs_key(cell, mat, 1, "verlet", 0.01, 0.3)
+    loaded = ck.load(path, key, ck.inputs_key_v1(cell, mat, 1, "verlet", 0.01, 0.3))
+    assert loaded["format"] == 2 and loaded["sim"]["step"] == sim.step > 0
+    with pytest.raises(ParameterError, match="other inputs"):
+        ck.load(path, key, "another run's key")
+    fmt, steps = [], []
+
+    def save_and_note(p, k, st):
+        orig(p, k, st)
+        fmt.append(Path(p).read_bytes()[:8])
+        steps.append(st["sim"]["step"])
+    ck.save = save_and_note
+    try:
+        res = run(cell, mat, seed=1, checkpoint=path, resume=True, checkpoint_every=0.0)
+    finally:
+        ck.save = orig
+    assert steps[0] > sim.step and set(fmt) == {ck.MAGIC}     # resumed, then format 2
+    for k in ref.data_vars:
+        np.testing.assert_array_equal(ref[k].values, res[k].values, err_msg=k)
+
+
 def test_a_simulation_pickled_before_the_block_plan_resumes_bitwise():
     """A checkpoint of the code before ngf.dem.blocks.BlockPlan (the blocks, the slots and the
     kernel choice kept on the Simulation and its NeighborList) resumes as the run goes on."""
-    import copy
     import pickle
 
     from ngf.dem import PlanarCell
@@ -148,11 +236,8 @@ def test_a_simulation_pickled_before_the_block_plan_resumes_bitwise():
                      block_grains=32)
     sim.advance(400)
     assert sim.plan.n_blocks > 1 and sim.plan.nslots > 0
-    old = copy.deepcopy(sim.__dict__)        # the attributes as the code before pickled them
-    plan = old.pop("plan")
-    old.update(blocks=plan.bs, _col=plan.col, compact=plan.compact)
-    for name in ("cstart", "colpos", "nslots", "tl", "racc", "bs"):
-        setattr(old["nl"], name, getattr(plan, name))
+    old = _old_layout(sim)
+    plan = sim.plan
     back = Simulation.__new__(Simulation)
     back.__setstate__(pickle.loads(pickle.dumps(old)))
     assert not hasattr(back.nl, "cstart") and back.plan.nslots == plan.nslots

@@ -15,12 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ngf.dem.revision import ENGINE_REVISION
 from ngf.io import write_text
-
-#: bump when a change of the engine changes the numbers a run produces or the variables
-#: a run file holds (4: the kinetic stress profiles; 5: the transient's blocks, the
-#: displacement flow, records on the snapshot lattice, the stationarity test)
-ENGINE_REVISION = 5
 
 
 def canonical(spec):

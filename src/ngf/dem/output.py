@@ -41,6 +41,8 @@ DISP = "time mean of the {} velocity over the block, from the grains' displaceme
 class _Block:
     """The sums of one block of snapshots."""
 
+    FIELDS = ("sums", "disp", "nsnap", "load_sums", "load_steps", "wall", "step_end")
+
     def __init__(self, n_rows, n_grid, n_loads):
         self.sums = np.zeros((n_rows, n_grid))
         self.disp = np.zeros((cg.FLOW_ROWS, n_grid))
@@ -49,6 +51,16 @@ class _Block:
         self.load_steps = 0
         self.wall = 0.0          # sum of the controlled wall's position at the snapshots
         self.step_end = 0
+
+    def fields(self):
+        return {name: getattr(self, name) for name in self.FIELDS}
+
+    @classmethod
+    def from_fields(cls, f):
+        b = cls.__new__(cls)
+        for name in cls.FIELDS:
+            setattr(b, name, f[name])
+        return b
 
 
 class _BlockSampler:
@@ -69,8 +81,8 @@ class _BlockSampler:
     OLD_ROWS = ()      # where each row of the sums was in the 13 rows of ngf ≤ 15 Dec 2026
 
     def __setstate__(self, state):
-        """Unpickling (checkpoints): block sums in the rows of the samplers before
-        :mod:`ngf.measure.cg` are put in its rows."""
+        """Unpickling a format-1 checkpoint (:mod:`ngf.dem.checkpoint`): block sums in the rows
+        of the samplers before :mod:`ngf.measure.cg` are put in its rows."""
         self.__dict__.update(state)
         for b in self.blocks + ([self.cur] if self.cur is not None else []):
             if b.sums.shape[0] == 13 and cg.N_ROWS != 13:
@@ -84,6 +96,18 @@ class _BlockSampler:
         self.cur = None
         self.grid = None
         self.px = self.py = None
+
+    def fields(self):
+        """The sampler's state as named fields (a checkpoint's, :mod:`ngf.dem.checkpoint`)."""
+        return {"blocks": [b.fields() for b in self.blocks],
+                "cur": None if self.cur is None else self.cur.fields(),
+                "grid": self.grid, "px": self.px, "py": self.py}
+
+    def restore(self, f):
+        """The state of :meth:`fields` ``f``."""
+        self.blocks = [_Block.from_fields(b) for b in f["blocks"]]
+        self.cur = None if f["cur"] is None else _Block.from_fields(f["cur"])
+        self.grid, self.px, self.py = f["grid"], f["px"], f["py"]
 
     # -- the run loop's calls ------------------------------------------------------------
     def start(self):
@@ -286,6 +310,8 @@ class AnnularSampler(_BlockSampler):
 
 
 LOAD_NAMES = ("F1X", "F1Y", "F2X", "F2Y", "T1", "T2", "P2")
+#: the columns of a record: time, the three wall slots, the loads, the contact count
+N_SERIES = 4 + len(LOAD_NAMES) + 1
 #: the sampler of each cell kind: the one place where the recorder looks at the kind
 SAMPLERS = {"planar": PlanarSampler, "annular": AnnularSampler, "gravity-shear": GravitySampler,
             "chute": GravitySampler}
@@ -301,6 +327,23 @@ class RunRecorder:
         self.grow_end = 0          # step at which the grains reached full size
         self.last_step = 0         # step of the previous record
         self.decisions = []        # the stationarity tests of an extended transient
+
+    def fields(self):
+        """The recorder's state as named fields (a checkpoint's ``rec``,
+        :mod:`ngf.dem.checkpoint`); :meth:`from_fields` makes it again, bit for bit."""
+        return {"sch": dict(self.sch), "series": np.array(self.series, float).reshape(-1, N_SERIES),
+                "grow_end": int(self.grow_end), "last_step": int(self.last_step),
+                "decisions": list(self.decisions), "sampler": self.sampler.fields()}
+
+    @classmethod
+    def from_fields(cls, sim, f):
+        """The recorder of :meth:`fields` ``f`` for the Simulation ``sim``."""
+        rec = cls(sim, f["sch"])
+        rec.series = [list(row) for row in f["series"]]
+        rec.grow_end, rec.last_step = f["grow_end"], f["last_step"]
+        rec.decisions = list(f["decisions"])
+        rec.sampler.restore(f["sampler"])
+        return rec
 
     def start(self):
         self.sampler.start()
@@ -327,7 +370,7 @@ class RunRecorder:
         sim = self.sim
         st = sim.st
         cell = sim.cell
-        ser = np.array(self.series) if self.series else np.zeros((0, 12))
+        ser = np.array(self.series) if self.series else np.zeros((0, N_SERIES))
         rec = ("record",)
         col = dict(zip(("t", "WX", "WY", "WVY", *LOAD_NAMES, "nc"), ser.T))
         data_vars = {"t": (rec, col["t"], {"units": "sqrt(m/P_w)", "long_name": "time at the end of the record interval"}),

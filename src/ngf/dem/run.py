@@ -41,12 +41,18 @@ from ngf.dem.integrators import ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD
 from ngf.dem.neighbors import NeighborList, pair_rows, spatial_keys, spatial_keys_threaded
 from ngf.dem.output import RunRecorder
 from ngf.dem.pairs import list_forces
+from ngf.dem.state import State
 from ngf.dem.walls import wall_loads
 from ngf.errors import ParameterError, check_choice, check_number
 from ngf.material import DT_FRACTION, check_dt_fraction
 from ngf.measure import stationarity as measure_stationarity   # called through the module: a patch of it reaches the run
 
 DEFAULT_SKIN = 0.3
+#: the grains' arrays and the list's of a checkpoint (Simulation.fields); the inverse masses
+#: and moments follow from the masses (State.__post_init__), the block plan's slots from the list
+GRAIN_FIELDS = ("x", "y", "vx", "vy", "w", "rad", "rad_final", "mass", "body", "ranges", "ax",
+                "ay", "aw", "bx", "by", "bw", "fx", "fy", "tq", "gid")
+LIST_FIELDS = ("start", "nbr", "img", "hist", "fn", "ft", "rsum", "gn", "row", "xref", "yref")
 GROW_STAGES = 50
 #: threads="auto" uses one thread below this many grains (threads do not pay there), and
 #: above it the cores that are idle (see idle_cores)
@@ -186,8 +192,10 @@ class Simulation:
         self._prime_forces()
 
     def __setstate__(self, state):
-        """Unpickling (checkpoints): also a Simulation pickled before the compact kernel, or
-        before the block plan had its own object (:class:`ngf.dem.blocks.BlockPlan`)."""
+        """Unpickling a format-1 checkpoint (:mod:`ngf.dem.checkpoint` converts it to fields at
+        once): also a Simulation pickled before the compact kernel, or before the block plan had
+        its own object (:class:`ngf.dem.blocks.BlockPlan`).  Checkpoints of format 2 are fields
+        (:meth:`fields`), which need no such code."""
         self.__dict__.update(state)
         if "p_layout" not in state:     # pickled before the parameter array had named blocks
             self.p = from_layout1(self.p)
@@ -217,6 +225,49 @@ class Simulation:
     def compact(self):
         """The force kernel without data-dependent branches (:func:`ngf.dem.pairs.block_pairs`)."""
         return self.plan.compact
+
+    def fields(self):
+        """Everything the future of this Simulation depends on, as named fields (arrays and
+        plain numbers; a checkpoint's ``sim``, :mod:`ngf.dem.checkpoint`); the cell and the
+        material are the run's inputs.  :meth:`from_fields` makes it again, bit for bit."""
+        st, nl = self.st, self.nl
+        return {"grains": {name: getattr(st, name) for name in GRAIN_FIELDS},
+                "list": {**{name: getattr(nl, name) for name in LIST_FIELDS},
+                         "npairs": int(nl.npairs), "builds": int(nl.builds)},
+                "blocks": {"bs": self.plan.bs, "compact": self.plan.compact},
+                "W": self.W, "wp": self.wp, "p": self.p, "acc": self.acc,
+                "step": int(self.step), "resume": bool(self._resume),
+                "rng": self.rng.bit_generator.state, "seed": int(self.seed),
+                "integrator": self.integrator, "dt_fraction": float(self.dt_fraction),
+                "skin": float(self.skin), "threads": int(self.threads), "sort": bool(self.sort)}
+
+    @classmethod
+    def from_fields(cls, cell, material, f):
+        """The Simulation of :meth:`fields` ``f`` for its ``cell`` and ``material``; the block
+        plan's slots are made anew from the list (they are a function of it)."""
+        sim = cls.__new__(cls)
+        sim.cell, sim.material = cell, material
+        sim.seed, sim.integrator, sim.skin = f["seed"], f["integrator"], f["skin"]
+        sim.dt_fraction = f["dt_fraction"]
+        sim.integ = INTEGRATORS[sim.integrator]
+        sim.dt = material.time_step(sim.dt_fraction)
+        sim.p_layout = LAYOUT
+        sim.p, sim.W, sim.wp, sim.acc = f["p"], f["W"], f["wp"], f["acc"]
+        sim.rng = np.random.default_rng()
+        sim.rng.bit_generator.state = f["rng"]
+        sim.st = State(**f["grains"])
+        sim.threads, sim.sort = f["threads"], f["sort"]
+        lst = f["list"]
+        sim.nl = NeighborList(sim.st.n, sim.skin)
+        for name in LIST_FIELDS:
+            setattr(sim.nl, name, lst[name])
+        sim.nl.npairs, sim.nl.builds = lst["npairs"], lst["builds"]
+        bs = f["blocks"]["bs"]
+        sim.plan = BlockPlan(sim.st.n, bs.shape[0] - 1, f["blocks"]["compact"])
+        sim.plan.bs = bs
+        sim.plan.update(sim.nl, sim.threads)
+        sim.step, sim._resume = f["step"], f["resume"]
+        return sim
 
     def rebuild(self):
         """Wrap into the cell, renumber along the Hilbert curve (``sort``), rebuild the list."""
@@ -445,9 +496,11 @@ class _Loop:
         if checkpoint is not None:
             self.key = ck.inputs_key(cell, material, seed, integrator, dt_fraction, skin)
             if resume:
-                saved = ck.load(checkpoint, self.key)
+                saved = ck.load(checkpoint, self.key,
+                                ck.inputs_key_v1(cell, material, seed, integrator, dt_fraction, skin))
         if saved is not None:
-            self.sim, self.rec = saved["sim"], saved["rec"]
+            self.sim = Simulation.from_fields(cell, material, saved["sim"])
+            self.rec = RunRecorder.from_fields(self.sim, saved["rec"])
             self.sch = self.rec.sch
             self.stop, self.scale, self.wall0 = saved["stop"], saved["scale"], saved["wall0"]
             self.elapsed = saved["elapsed"]
@@ -551,7 +604,8 @@ class _Loop:
         req = self.stop_req.requested
         if req or now - self.last_ck >= self.checkpoint_every:
             ck.save(self.checkpoint, self.key,
-                    {"sim": self.sim, "rec": self.rec, "stop": self.stop, "scale": self.scale,
+                    {"sim": self.sim.fields(), "rec": self.rec.fields(), "stop": self.stop,
+                     "scale": self.scale,
                      "wall0": self.wall0, "elapsed": self.elapsed + now - self.t0,
                      "dump_bytes": None if self.dump is None else self.dump.size()})
             self.last_ck = now
