@@ -38,7 +38,7 @@ def main():
             cell = make_cell("annular", R=float(name[len("annular"):]))
         sim = prepare(cell, Material(), warmup=1.0)
         sch = schedule(cell, sim.dt)
-        iv = sch["interval"]
+        iv = sch.interval
         rec = RunRecorder(sim, sch)
         rec.start()
         rec.record()
@@ -68,8 +68,8 @@ def main():
             t_snap.append((time.perf_counter() - t0) / 5)
             t_step.append(without_s[-1] / (3 * iv))
         ts, tp = statistics.median(t_snap), statistics.median(t_step)
-        n_snaps = (sch["n_total"] - sch["sample_start"]) // iv
-        frac = n_snaps * ts / (sch["n_total"] * tp)
+        n_snaps = (sch.n_total - sch.sample_start) // iv
+        frac = n_snaps * ts / (sch.n_total * tp)
         direct = statistics.median(w / o for w, o in zip(with_s, without_s)) - 1
         print(f"{name:12s} {sim.st.n_flow:7d} {tp * 1e3:9.3f} {ts * 1e3:13.2f} {iv:8d} "
               f"{100 * frac:14.2f}% {100 * direct:6.2f}%")

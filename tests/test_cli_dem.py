@@ -118,7 +118,7 @@ def test_bench_cells_runs_the_study_cell_as_a_run_steps_it(capsys):
     mat, cell = build(spec)
     dt = mat.time_step(spec["dt_fraction"])
     assert rec["cell"] == "planar" and rec["n_grains"] == cell.n_grains(mat) and rec["dt"] == dt
-    assert rec["interval"] == schedule(cell, dt)["interval"] and rec["steps"] == 2 * rec["interval"]
+    assert rec["interval"] == schedule(cell, dt).interval and rec["steps"] == 2 * rec["interval"]
     assert list(rec["share"]) == list(PARTS) and sum(rec["share"].values()) == pytest.approx(1.0, rel=1e-9)
     assert rec["share"]["forces"] > 0 and all(v >= 0 for k, v in rec["share"].items() if k != "forces")
     assert rec["grain_steps_per_s"] > 0 and rec["engine_alone_grain_steps_per_s"] > 0

@@ -107,15 +107,15 @@ def test_an_extended_run_is_a_fixed_run_with_the_longer_transient(monkeypatch):
     monkeypatch.setattr(stmod, "stationarity", fail_twice)
     cell = small_planar(steady="test", travel_max=40.0, travel_steady=8.0)
     ext = run(cell, mat, seed=1)
-    assert 0 < ext.attrs["growth_end_step"] < schedule(cell, mat.time_step(0.01))["n_steady"]
+    assert 0 < ext.attrs["growth_end_step"] < schedule(cell, mat.time_step(0.01)).n_steady
     monkeypatch.setattr(stmod, "stationarity", real)
     assert ext.attrs["transient_extensions"] == 2
     decisions = json.loads(ext.attrs["transient_tests"])
     assert [d["failed"] for d in decisions] == [["forced"], ["forced"]]
     sch = schedule(cell, mat.time_step(0.01))
-    n_start = sch["n_steady"] + 2 * sch["extend_steps"]
+    n_start = sch.n_steady + 2 * sch.extend_steps
     fixed_cell = small_planar(travel_steady=n_start * mat.time_step(0.01) * cell.V - 1e-9)
-    assert schedule(fixed_cell, mat.time_step(0.01))["n_steady"] == n_start
+    assert schedule(fixed_cell, mat.time_step(0.01)).n_steady == n_start
     fixed = run(fixed_cell, mat, seed=1)
     assert ext.attrs["window_start_travel"] == pytest.approx(fixed.attrs["window_start_travel"])
     for name in ("v_x", "v_x_disp", "sigma_xy", "sigma_yy", "phi", "block_wall_y",

@@ -137,7 +137,7 @@ def _run_loop(sim, sch, records):
     start = time.perf_counter()
     for _ in range(records):
         t0 = time.perf_counter()
-        sim.advance(sch["interval"])
+        sim.advance(sch.interval)
         t1 = time.perf_counter()
         check_health(sim, wall0)
         t2 = time.perf_counter()
@@ -182,7 +182,7 @@ def run_profile(sim, *, records=20, repeats=200):
     the rest of the kernels' time.  Returns a dict of plain numbers (seconds per step).
     """
     sch = schedule(sim.cell, sim.dt)
-    steps = records * sch["interval"]
+    steps = records * sch.interval
     _run_loop(sim, sch, 1)              # untimed: the sampler's kernels load (or compile)
     bare = copy.deepcopy(sim)
     total, t, builds = _run_loop(sim, sch, records)
@@ -197,7 +197,7 @@ def run_profile(sim, *, records=20, repeats=200):
              "Python around the kernels": calls * call + total - sum(t.values()) + t["rebuild"]}
     parts["forces"] = kernel - parts["integration"] - parts["walls"]
     nf = sim.st.n_flow
-    return {"n_grains": nf, "dt": sim.dt, "interval": sch["interval"], "records": records, "steps": steps,
+    return {"n_grains": nf, "dt": sim.dt, "interval": sch.interval, "records": records, "steps": steps,
             "rebuilds": builds, "grain_steps_per_s": nf * steps / total,
             "engine_alone_grain_steps_per_s": nf * steps / t_bare,
             "per_step_s": {k: parts[k] / steps for k in PARTS},

@@ -75,7 +75,7 @@ def estimated_cost(spec):
     extended takes more, and the bar grows when it reports so)."""
     mat, cell = build(spec)
     dt = mat.time_step(spec["dt_fraction"])
-    return cell.n_grains(mat) * schedule(cell, dt)["n_total"]
+    return cell.n_grains(mat) * schedule(cell, dt).n_total
 
 
 def simulate(spec, checkpoint=None, threads=1, control=None):

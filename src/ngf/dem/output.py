@@ -27,6 +27,7 @@ import numpy as np
 
 from ngf import __version__
 from ngf.dem.contact import P_GX, P_GY
+from ngf.dem.schedule import Schedule
 from ngf.dem.walls import W_ANGLE, W_RO, W_RO_RATE, W_TOP_VY, W_TOP_X, W_TOP_Y
 from ngf.measure import cg
 from ngf.measure.profiles import grain_stress, kinetic_stress
@@ -322,7 +323,7 @@ class RunRecorder:
         self.sim = sim
         self.sch = sch
         cell = sim.cell
-        self.sampler = SAMPLERS[cell.kind](sim, sch["per_block"], sch["interval"])
+        self.sampler = SAMPLERS[cell.kind](sim, sch.per_block, sch.interval)
         self.series = []
         self.grow_end = 0          # step at which the grains reached full size
         self.last_step = 0         # step of the previous record
@@ -331,14 +332,15 @@ class RunRecorder:
     def fields(self):
         """The recorder's state as named fields (a checkpoint's ``rec``,
         :mod:`ngf.dem.checkpoint`); :meth:`from_fields` makes it again, bit for bit."""
-        return {"sch": dict(self.sch), "series": np.array(self.series, float).reshape(-1, N_SERIES),
+        sch = self.sch.fields() if hasattr(self.sch, "fields") else dict(self.sch)   # format 1: a dict
+        return {"sch": sch, "series": np.array(self.series, float).reshape(-1, N_SERIES),
                 "grow_end": int(self.grow_end), "last_step": int(self.last_step),
                 "decisions": list(self.decisions), "sampler": self.sampler.fields()}
 
     @classmethod
     def from_fields(cls, sim, f):
         """The recorder of :meth:`fields` ``f`` for the Simulation ``sim``."""
-        rec = cls(sim, f["sch"])
+        rec = cls(sim, Schedule.from_fields(f["sch"]))
         rec.series = [list(row) for row in f["series"]]
         rec.grow_end, rec.last_step = f["grow_end"], f["last_step"]
         rec.decisions = list(f["decisions"])
@@ -356,7 +358,7 @@ class RunRecorder:
         a, b, c = self.sampler.WALL_SLOTS    # the moving walls' position, the controlled wall's rate
         self.series.append([sim.step * sim.dt, W[a], W[b], W[c], *loads, nc])
         # the part of this record's interval inside the sampled stretch
-        inside = sim.step - max(self.last_step, self.sch["sample_start"])
+        inside = sim.step - max(self.last_step, self.sch.sample_start)
         self.last_step = sim.step
         if inside > 0 and self.sampler.grid is not None:
             self.sampler.interval(dict(zip(LOAD_NAMES, loads)), inside)
@@ -407,8 +409,8 @@ class RunRecorder:
         })
         attrs = run_attrs(sim)
         n_steps = sim.step
-        per = smp.per_block * self.sch["interval"]
-        start = window[0].step_end - per if window else self.sch["window_start"]
+        per = smp.per_block * self.sch.interval
+        start = window[0].step_end - per if window else self.sch.window_start
         attrs.update({"steps": int(n_steps), "n_grains": int(st.n_flow), "n_wall_grains": int(st.n - st.n_flow),
                       "wall_time_s": float(wall_time),
                       "grain_steps_per_s": float(st.n_flow * n_steps / wall_time) if wall_time > 0 else float("nan"),

@@ -28,7 +28,6 @@ then ``n_snapshots`` snapshots every ``interval`` steps (``travel_average / V`` 
 """
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -41,6 +40,7 @@ from ngf.dem.integrators import ACC_NC, INTEGRATORS, N_ACC, N_ACC_LOADS, REBUILD
 from ngf.dem.neighbors import NeighborList, pair_rows, spatial_keys, spatial_keys_threaded
 from ngf.dem.output import RunRecorder
 from ngf.dem.pairs import list_forces
+from ngf.dem.schedule import schedule
 from ngf.dem.state import State
 from ngf.dem.walls import wall_loads
 from ngf.errors import ParameterError, check_choice, check_number
@@ -376,38 +376,6 @@ def contact_pressure(sim):
     return virial / (2.0 * area)
 
 
-def schedule(cell, dt):
-    """Steps of the protocol for a cell and Δt.
-
-    ``n_steady`` transient steps, then ``n_snapshots`` snapshots every ``interval`` steps
-    (the window, ``n_total`` steps in all).  Snapshots are grouped in blocks of
-    ``per_block``; sampling starts at ``sample_start``, the earliest step from which whole
-    blocks fill the transient up to the window (the transient's blocks).  Records (the wall
-    time series) fall every ``interval`` steps on the same lattice.  With
-    ``cell.steady == "test"`` the run may go on past ``n_total`` by ``extend_steps`` at a
-    time, up to ``n_max`` (the wall travel ``travel_max``).
-    """
-    t_steady = cell.travel_steady / cell.V
-    t_avg = cell.travel_average / cell.V
-    interval = max(1, int(round(t_avg / dt / cell.n_snapshots)))
-    n_steady = int(round(t_steady / dt))
-    per_block = cell.n_snapshots // cell.n_blocks
-    block_steps = per_block * interval
-    sample_start = n_steady - (n_steady // block_steps) * block_steps
-    n_total = n_steady + interval * cell.n_snapshots
-    extend_blocks = max(1, cell.n_blocks // 2)
-    n_max = n_total
-    if cell.steady == "test":
-        n_cap = int(round(cell.travel_max / cell.V / dt))
-        # whole blocks up to the cap (the tolerance absorbs the rounding of travel to steps)
-        n_max = max(n_total, sample_start + int(math.floor((n_cap - sample_start) / block_steps + 1e-6)) * block_steps)
-    grow = cell.grow_fraction < 1 and getattr(cell, "start", "loose") == "loose"
-    grow_time = min(cell.grow_time, 0.25 * t_steady) if grow else 0.0
-    n_grow = int(round(grow_time / dt))
-    return {"n_steady": n_steady, "interval": interval, "n_total": n_total, "n_grow": n_grow,
-            "per_block": per_block, "block_steps": block_steps, "sample_start": sample_start,
-            "window_start": n_steady, "extend_steps": extend_blocks * block_steps, "n_max": n_max}
-
 
 def run(cell, material, seed=0, integrator="verlet", dt_fraction=DT_FRACTION, skin=DEFAULT_SKIN,
         progress=False, sim=None, threads=1, checkpoint=None, checkpoint_every=60.0, resume=False,
@@ -509,17 +477,17 @@ class _Loop:
                                          dt_fraction=dt_fraction, skin=skin, threads=threads)
             self.sch = schedule(cell, self.sim.dt)
             self.rec = RunRecorder(self.sim, self.sch)
-            self.stop = self.sch["n_total"]
-            self.scale = cell.grow_fraction if self.sch["n_grow"] else 1.0
+            self.stop = self.sch.n_total
+            self.scale = cell.grow_fraction if self.sch.n_grow else 1.0
             self.wall0 = cell.wall_position(self.sim.W)
             self.elapsed = 0.0
-            if self.sch["sample_start"] == 0:
+            if self.sch.sample_start == 0:
                 self.rec.start()
         if dump is not None:
-            dump.start(self.sim, self.sch["interval"],
+            dump.start(self.sim, self.sch.interval,
                        size=saved.get("dump_bytes") if saved is not None else None)
         # a growth stage lasts at least two contact times, so that overlaps relax between stages
-        n_grow = self.sch["n_grow"]
+        n_grow = self.sch.n_grow
         self.grow_every = (max(n_grow // GROW_STAGES, int(round(2.0 / self.sim.dt_fraction)))
                            if n_grow else 0)
         self.stop_req = ck.StopRequest() if checkpoint is not None else None
@@ -540,8 +508,8 @@ class _Loop:
 
     def next_record(self):
         """The next record step (on the lattice of the snapshots)."""
-        step, iv = self.sim.step, self.sch["interval"]
-        return step + iv - (step - self.sch["sample_start"]) % iv
+        step, iv = self.sim.step, self.sch.interval
+        return step + iv - (step - self.sch.sample_start) % iv
 
     def advance_to(self, target):
         """Advance the engine to ``target``, stopping at each growth stage on the way."""
@@ -562,7 +530,7 @@ class _Loop:
         pressure and the cell's contact pressure are below P_w (past the transient, regardless:
         still stage by stage, since a jump to full size would overlap deeply)."""
         sim, cell = self.sim, self.cell
-        if sim.step >= self.sch["n_steady"] or (cell.wall_pressure(sim.W) < cell.P_w
+        if sim.step >= self.sch.n_steady or (cell.wall_pressure(sim.W) < cell.P_w
                                                 and contact_pressure(sim) < cell.growth_pressure()):
             self.scale = min(1.0, self.scale + (1.0 - cell.grow_fraction) / GROW_STAGES)
         sim.set_contact_radii(self.scale)
@@ -579,11 +547,11 @@ class _Loop:
             self.control.report(sim.step, self.stop, sim.st.n_flow)
         check_health(sim, self.wall0)
         self.rec.record()
-        if self.dump is not None and self.dump.due((sim.step - sch["sample_start"]) // sch["interval"]):
+        if self.dump is not None and self.dump.due((sim.step - sch.sample_start) // sch.interval):
             self.dump.write(sim)
-        if sim.step == sch["sample_start"]:
+        if sim.step == sch.sample_start:
             self.rec.start()
-        elif sim.step > sch["sample_start"]:
+        elif sim.step > sch.sample_start:
             self.rec.snapshot()
         if sim.step >= self.stop:
             self.end_of_window()
@@ -629,11 +597,11 @@ def _extend(rec, cell, sch, stop):
     the cap ``n_max`` is not reached, the run goes on by ``extend_steps``.  Each test is
     appended to ``rec.decisions``.
     """
-    if cell.steady != "test" or stop >= sch["n_max"]:
+    if cell.steady != "test" or stop >= sch.n_max:
         return stop
     verdict = measure_stationarity.stationarity(rec.dataset(summaries=False))
     if verdict["steady"]:
         return stop
     rec.decisions.append({"step": int(stop), "travel": stop * rec.sim.dt * cell.V,
                           "failed": verdict["failed"]})
-    return min(stop + sch["extend_steps"], sch["n_max"])
+    return min(stop + sch.extend_steps, sch.n_max)
