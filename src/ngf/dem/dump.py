@@ -47,7 +47,7 @@ def box_of(kind, x, y, radius, L=None):
     return (xlo, ylo, -0.5), (xhi, yhi, 0.5), (False, False, False)
 
 
-def frame(fmt, step, time, ids, body, x, y, vx, vy, omega, radius, box):
+def frame(fmt, step, time, *, ids, body, x, y, vx, vy, omega, radius, box):
     """One frame as text (see the module docstring), grains sorted by id."""
     if fmt not in FORMATS:
         raise ParameterError(f"dump_format = {fmt!r}: allowed values are {', '.join(FORMATS)}")
@@ -79,8 +79,9 @@ def sim_frame(fmt, sim):
     st = sim.st
     n = st.n
     box = box_of(sim.cell.kind, st.x[:n], st.y[:n], st.rad_final[:n], sim.cell.dump_period())
-    return frame(fmt, sim.step, sim.step * sim.dt, st.gid[:n], st.body[:n], st.x[:n], st.y[:n], st.vx[:n],
-                 st.vy[:n], st.w[:n], st.rad_final[:n], box)
+    return frame(fmt, sim.step, sim.step * sim.dt, ids=st.gid[:n], body=st.body[:n], x=st.x[:n],
+                 y=st.y[:n], vx=st.vx[:n], vy=st.vy[:n], omega=st.w[:n], radius=st.rad_final[:n],
+                 box=box)
 
 
 def dataset_frame(fmt, ds):
@@ -90,9 +91,10 @@ def dataset_frame(fmt, ds):
     L = ds.attrs.get("cell_width") if kind in PLANAR_KINDS else None
     ids = np.arange(x.size)
     steps = int(ds.attrs.get("steps", 0))
-    return frame(fmt, steps, steps * float(ds.attrs.get("dt", 0.0)), ids, ds["final_body"].values.astype(int),
-                 x, y, ds["final_vx"].values, ds["final_vy"].values, ds["final_omega"].values, r,
-                 box_of(kind, x, y, r, L))
+    return frame(fmt, steps, steps * float(ds.attrs.get("dt", 0.0)), ids=ids,
+                 body=ds["final_body"].values.astype(int), x=x, y=y, vx=ds["final_vx"].values,
+                 vy=ds["final_vy"].values, omega=ds["final_omega"].values, radius=r,
+                 box=box_of(kind, x, y, r, L))
 
 
 def parse_every(value, dt, interval):

@@ -446,7 +446,7 @@ class NeighborList:
         return Pairs(self.start, self.row, self.nbr, self.img, self.rsum, self.gn, self.hist,
                      self.fn, self.ft, self.xref, self.yref)
 
-    def build(self, x, y, rad, body, p, inv_m, perm=None, threads=1):
+    def build(self, x, y, rad, body, p, inv_m, *, perm=None, threads=1):
         """Rebuild from the current positions, carrying over tangential history.
 
         ``inv_m``: the inverse masses (for the per-pair constants ``rsum, gn``).  ``perm``:

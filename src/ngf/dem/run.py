@@ -142,7 +142,7 @@ class Simulation:
     This object is what the run loop, the tests and the benchmarks drive.
     """
 
-    def __init__(self, cell, material, seed=0, integrator="verlet", dt_fraction=DT_FRACTION,
+    def __init__(self, cell, material, *, seed=0, integrator="verlet", dt_fraction=DT_FRACTION,
                  skin=DEFAULT_SKIN, state=None, walls=None, gravity=None, threads=1,
                  sort=None, block_grains=BLOCK_GRAINS, compact=None):
         """``threads``: an int, or "auto" (one thread for small cells, every core for large
@@ -377,26 +377,11 @@ def contact_pressure(sim):
 
 
 
-def run(cell, material, seed=0, integrator="verlet", dt_fraction=DT_FRACTION, skin=DEFAULT_SKIN,
-        progress=False, sim=None, threads=1, checkpoint=None, checkpoint_every=60.0, resume=False,
-        control=None, dump=None):
-    """Run the whole protocol (SPEC §5) and return an ``xarray.Dataset``.
-
-    Order of work, event by event (an event is a record step, every ``interval`` steps), each
-    a part of :class:`_Loop`:
-
-    1. ``advance_to`` the event: the engine's steps, in growth stages while the grains grow
-       (``grow``: the radii grow while the wall's and the cell's pressure are below P_w);
-    2. ``event``: take the threads the campaign's ``control`` allows and report the progress
-       to it; check the numerical health (:func:`ngf.dem.health.check`: a broken run stops
-       before it records anything); record the wall loads; write the dump frame when due;
-       start sampling (at ``sample_start``) or take a snapshot (after it);
-    3. ``end_of_window`` (at the last step): a run with ``cell.steady == "test"`` tests the
-       stationarity of its window (:func:`ngf.measure.stationarity`) and, while the test
-       fails and the wall has not yet travelled ``cell.travel_max``, goes on by half a
-       window: the window slides to the last ``n_blocks`` blocks, and every test made is
-       recorded in the output;
-    4. ``save_if_due``: a checkpoint when due or asked for by a signal.
+def run(cell, material, *, seed=0, integrator="verlet", dt_fraction=DT_FRACTION,
+        skin=DEFAULT_SKIN, progress=False, sim=None, threads=1, checkpoint=None,
+        checkpoint_every=60.0, resume=False, control=None, dump=None):
+    """Run the whole protocol (SPEC §5) and return an ``xarray.Dataset``; the order of work,
+    event by event, is :class:`_Loop`'s.
 
     Parameters
     ----------
@@ -433,8 +418,9 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=DT_FRACTION, sk
         cuts it back to that length, so that no frame is missing or repeated.  Reading the
         state changes nothing in the run.
     """
-    loop = _Loop(cell, material, seed, integrator, dt_fraction, skin, threads, sim, checkpoint,
-                 checkpoint_every, resume, control, dump)
+    loop = _Loop(cell, material, seed=seed, integrator=integrator, dt_fraction=dt_fraction,
+                 skin=skin, threads=threads, sim=sim, checkpoint=checkpoint,
+                 checkpoint_every=checkpoint_every, resume=resume, control=control, dump=dump)
     loop.open_bar(progress)
     try:
         while loop.sim.step < loop.stop:
@@ -451,11 +437,26 @@ def run(cell, material, seed=0, integrator="verlet", dt_fraction=DT_FRACTION, sk
 class _Loop:
     """The state of :func:`run` between events, and the parts its loop calls in order.
 
+    Order of work, event by event (an event is a record step, every ``interval`` steps):
+
+    1. ``advance_to`` the event: the engine's steps, in growth stages while the grains grow
+       (``grow``: the radii grow while the wall's and the cell's pressure are below P_w);
+    2. ``event``: take the threads the campaign's ``control`` allows and report the progress
+       to it; check the numerical health (:func:`ngf.dem.health.check`: a broken run stops
+       before it records anything); record the wall loads; write the dump frame when due;
+       start sampling (at ``sample_start``) or take a snapshot (after it);
+    3. ``end_of_window`` (at the last step): a run with ``cell.steady == "test"`` tests the
+       stationarity of its window (:func:`ngf.measure.stationarity`) and, while the test
+       fails and the wall has not yet travelled ``cell.travel_max``, goes on by half a
+       window: the window slides to the last ``n_blocks`` blocks, and every test made is
+       recorded in the output;
+    4. ``save_if_due``: a checkpoint when due or asked for by a signal.
+
     What a checkpoint keeps (``sim``, ``rec``, ``stop``, ``scale``, ``wall0``, ``elapsed``,
     ``dump_bytes``) is the whole of it: a resumed loop goes on from there, bit for bit.
     """
 
-    def __init__(self, cell, material, seed, integrator, dt_fraction, skin, threads, sim,
+    def __init__(self, cell, material, *, seed, integrator, dt_fraction, skin, threads, sim,
                  checkpoint, checkpoint_every, resume, control, dump):
         self.cell, self.control, self.dump = cell, control, dump
         self.checkpoint, self.checkpoint_every = checkpoint, checkpoint_every
