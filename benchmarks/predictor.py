@@ -58,8 +58,7 @@ def main():
     snaps = []
     for _ in range(4):
         sim.advance(3000)
-        snaps.append((sim.st.grains(), sim.nl.pairs(), sim.plan.parts()))
-    snaps = [[frozen(v) for v in s] for s in snaps]
+        snaps.append([frozen(v) for v in (sim.st.grains(), sim.nl.pairs(), sim.plan.parts())])
     same = [[frozen(v) for v in snaps[0]] for _ in range(4)]
     nf = sim.st.n_flow
 
