@@ -104,6 +104,9 @@ def test_an_unknown_shipped_state_lists_those_there_are(tmp_path, capsys):
         AnnularCell(R=25.0, start="ngf:annular_R30")
     with pytest.raises(ParameterError, match="start = 'ngf:annular_R30'"):       # in a campaign
         _with_start({"cell": {"start": "ngf:annular_R30"}})
+    missing = str(tmp_path / "nope.nc")             # a path that is not there: named, not a traceback
+    with pytest.raises(ParameterError, match=f"start = '{missing}': cannot read it"):
+        _with_start({"cell": {"start": missing}})
     assert main(["dem", "annular", "--start", "ngf:annular_R30", "--quiet", "--out", str(tmp_path / "r.nc")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1, err

@@ -582,7 +582,13 @@ def _with_start(spec):
     if start != "loose":
         import hashlib
 
-        spec["start_sha256"] = hashlib.sha256(start_path(start).read_bytes()).hexdigest()
+        try:
+            data = start_path(start).read_bytes()
+        except OSError as e:
+            raise ParameterError(f"start = {start!r}: cannot read it ({e.strerror or e}); allowed "
+                                 f"values are 'loose', the path of a run or state file, or a "
+                                 f"state shipped with ngf ('ngf:NAME')") from None
+        spec["start_sha256"] = hashlib.sha256(data).hexdigest()
     return spec
 
 
