@@ -15,7 +15,11 @@ fields are the arrays themselves, not copies) and whose fields the kernels read 
   threads and the kernel choice (:class:`ngf.dem.blocks.BlockPlan`).
 
 A field added to a part is one line here, one where the part is made and the lines that use
-it; no signature in between changes.  Two arrays of a part cannot be swapped by position.
+it; no signature between the time loop and the block kernels changes.  Two arrays of a part
+cannot be swapped by position.  Two places take plain arrays on purpose: the per-pair helper
+:func:`ngf.dem.pairs.list_pair` (a field read per pair costs time) and the per-grain helpers of
+the integration, which run inside ``prange`` loops, where numba loses writes made through a
+NamedTuple's field (:mod:`ngf.dem.blocks`); a new field they use joins their arguments.
 
 Passing three NamedTuples instead of 44 arrays costs a few microseconds of dispatch per call of
 the time loop (measured 22 Dec: 6 µs against 2.4 µs for 18 arrays), against milliseconds of
