@@ -91,6 +91,32 @@ def test_sigterm_writes_a_checkpoint_and_resume_finishes(tmp_path):
     same_data(ref, out)
 
 
+def _stopped_run(cell, mat, path, n, write=True):
+    """The states a run (seed 1) checkpoints at each event until it stops itself at the n-th;
+    each written to ``path`` when ``write``."""
+    from ngf.dem import checkpoint as ck
+    from ngf.dem import run
+
+    class Stop(Exception):
+        pass
+    got = []
+    orig = ck.save
+
+    def save_then_maybe_stop(p, k, state):
+        if write:
+            orig(p, k, state)
+        got.append(state)
+        if len(got) == n:
+            raise Stop
+    ck.save = save_then_maybe_stop
+    try:
+        with pytest.raises(Stop):
+            run(cell, mat, seed=1, checkpoint=path, checkpoint_every=0.0)
+    finally:
+        ck.save = orig
+    return got
+
+
 def test_corrupt_newest_checkpoint_falls_back_to_the_previous(tmp_path):
     from ngf.dem import PlanarCell, run
     from ngf.dem import checkpoint as ck
@@ -104,22 +130,8 @@ def test_corrupt_newest_checkpoint_falls_back_to_the_previous(tmp_path):
     key = ck.inputs_key(cell, mat, 1, "verlet", 0.01, 0.3)
 
     # a run that stops itself after a few events, leaving two checkpoints
-    class Stop(Exception):
-        pass
-    saved = []
+    saved = [st["sim"]["step"] for st in _stopped_run(cell, mat, path, 3)]
     orig = ck.save
-
-    def save_then_maybe_stop(p, k, state):
-        orig(p, k, state)
-        saved.append(state["sim"]["step"])
-        if len(saved) == 3:
-            raise Stop
-    ck.save = save_then_maybe_stop
-    try:
-        with pytest.raises(Stop):
-            run(cell, mat, seed=1, checkpoint=path, checkpoint_every=0.0)
-    finally:
-        ck.save = orig
     assert path.exists() and os.path.exists(str(path) + ".prev")
     raw = bytearray(path.read_bytes())
     raw[100] ^= 0xFF                                   # damage the newest
@@ -180,21 +192,8 @@ def test_a_format_1_checkpoint_is_converted_and_the_run_resumes_bitwise(tmp_path
     ref = run(cell, mat, seed=1)
     path = tmp_path / "x.ckpt"
 
-    class Stop(Exception):
-        pass
-    got = []
+    got = _stopped_run(cell, mat, path, 4, write=False)
     orig = ck.save
-
-    def save_and_stop(p, k, state):
-        got.append(state)
-        if len(got) == 4:
-            raise Stop
-    ck.save = save_and_stop
-    try:
-        with pytest.raises(Stop):
-            run(cell, mat, seed=1, checkpoint=path, checkpoint_every=0.0)
-    finally:
-        ck.save = orig
     state = dict(got[-1])
     sim = Simulation.from_fields(cell, mat, state["sim"])
     rec = RunRecorder.from_fields(sim, state["rec"])
